@@ -1,8 +1,11 @@
-# The sparseview executable: command line (import, synth, info, ...) and, later, the HTTP server.
+# The sparseview executable: command line (import, synth, info, ...) and the HTTP server.
 # Each subcommand lives in its own cmd_<name>.cc and is registered in cli.cc.
+file(GLOB SV_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+list(REMOVE_ITEM SV_SERVER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
+add_subdirectory(http)  # sv_http: the HTTP service behind `sparseview serve`.
 sv_add_library(sv_server
-  SOURCES cli.cc cmd_info.cc cmd_import.cc cmd_synth.cc
-  DEPS sv_scene sv_synth sv_vgg CLI11::CLI11 nlohmann_json::nlohmann_json)
+  SOURCES ${SV_SERVER_SOURCES}
+  DEPS sv_scene sv_synth sv_vgg sv_transfer sv_pipeline sv_http CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(sparseview main.cc)
 target_link_libraries(sparseview PRIVATE sv_server sv_warnings)

@@ -14,6 +14,9 @@ int Run(int argc, char** argv) {
   AddImportCommand(app);
   AddSynthCommand(app);
   AddInfoCommand(app);
+  AddTransferCommand(app);
+  AddRenderCommand(app);
+  AddServeCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

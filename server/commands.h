@@ -10,6 +10,9 @@ namespace sv::cli {
 void AddInfoCommand(CLI::App& app);
 void AddImportCommand(CLI::App& app);
 void AddSynthCommand(CLI::App& app);
+void AddTransferCommand(CLI::App& app);
+void AddRenderCommand(CLI::App& app);
+void AddServeCommand(CLI::App& app);
 
 // Parses argv, runs the chosen subcommand, returns the process exit code (0 ok, 2 bad input,
 // 1 internal error), printing "sparseview: error: ..." on stderr for failures.

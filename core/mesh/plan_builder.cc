@@ -1,5 +1,6 @@
 #include "core/mesh/plan_builder.h"
 
+#include <Eigen/SVD>
 #include <cmath>
 
 #include "core/mesh/triangle_homography.h"
@@ -107,6 +108,23 @@ std::vector<CornerOverride> TJunctionOverrides(const ViewTessellation& tess,
   return out;
 }
 
+double TriangleQuality(const PlanTriangle& t, double sigma_px) {
+  // Jacobian of x_src = H(x_dst) at the centroid: J = (A p_z - p_xy h^T) / p_z^2 with
+  // H = [A b; h^T c] and p = H (x, 1).
+  const Eigen::Vector2d c = (t.dst[0] + t.dst[1] + t.dst[2]) / 3.0;
+  const Eigen::Vector3d p = t.src_from_dst * c.homogeneous();
+  if (!(std::abs(p.z()) > 0)) return 0.0;
+  const Eigen::Matrix2d J =
+      (t.src_from_dst.topLeftCorner<2, 2>() * p.z() -
+       p.head<2>() * t.src_from_dst.block<1, 2>(2, 0)) /
+      (p.z() * p.z());
+  const Eigen::Vector2d sv = Eigen::JacobiSVD<Eigen::Matrix2d>(J).singularValues();
+  if (!(sv(0) > 0) || !std::isfinite(sv(0))) return 0.0;
+  const double anisotropy = sv(1) / sv(0);      // 1: the source sees the shape undistorted
+  const double resolution = std::min(1.0, sv(1));  // < 1: the source magnifies (less detail)
+  return anisotropy * resolution / (1.0 + sigma_px);
+}
+
 SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
                            PlanDiagnostics* diagnostics) {
   const ViewTessellation& tess = *request.tess;
@@ -180,10 +198,8 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
     }
     pt.src_from_dst = H->src_from_dst;
     pt.source_triangle = t;
-    const double src_area = 0.5 * Orient2d(pt.src[0], pt.src[1], pt.src[2]);
-    const double dst_area = 0.5 * dst_orient;
-    const double sigma = (c[0].sigma + c[1].sigma + c[2].sigma) / 3.0;
-    pt.quality = float(std::min(1.0, src_area / dst_area) / (1.0 + sigma));
+    pt.quality = float(TriangleQuality(pt, (c[0].sigma + c[1].sigma + c[2].sigma) / 3.0));
+    if (request.triangle_weight) pt.quality *= (*request.triangle_weight)[size_t(t)];
     plan.triangles.push_back(pt);
     ++counts->drawn;
   }

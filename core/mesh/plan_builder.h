@@ -10,9 +10,13 @@
 // plane, the apparent crossing otherwise); T-junctions override the corners of the triangles
 // around them (tjunction.h).
 //
-// Quality = min(1, source area / novel area) / (1 + mean corner sigma in px): 1 for a source
-// that samples the triangle at least as finely as the novel view needs, lower when the source
-// sees it foreshortened or its corners are uncertain.
+// Quality (TriangleQuality) = (s2 / s1) * min(1, s2) / (1 + mean corner sigma in px), s1 >= s2
+// the singular values of the warp's Jacobian d(src)/d(dst) at the triangle's centroid: 1 for a
+// source that sees the triangle with the novel view's shape and at least its resolution; lower
+// when the source sees it distorted (foreshortened differently: a farther viewpoint), magnified
+// (less detail), or its corners are uncertain. (The plain area ratio tied every source that
+// samples finely enough; on Merton, view 1 from views 0 and 2, it let the more distant view 2
+// win half the triangles and cost 2 dB against view 0 alone.)
 #pragma once
 
 #include <Eigen/Core>
@@ -50,6 +54,9 @@ struct SourceRequest {
   std::vector<NovelVertex> novel;                   // Index-aligned with tess->vertices.
   std::vector<CornerOverride> overrides;
   int tjunctions = 0;  // Reported in the counts.
+  // Optional per-triangle factor of the quality (photo_consistency.h), index-aligned with
+  // tess->triangles.
+  const std::vector<float>* triangle_weight = nullptr;
 };
 
 // Novel positions per tessellation vertex from positions by id (missing ids stay invalid).
@@ -76,6 +83,8 @@ struct PlanDiagnostics {
   std::vector<int> culled;   // Back-facing.
   std::vector<int> invalid;  // A corner without a novel position, or a degenerate homography.
 };
+
+double TriangleQuality(const PlanTriangle& triangle, double sigma_px);
 
 // One source view's part of the plan; adds to `counts`.
 SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,

@@ -425,9 +425,10 @@ void AddOccluder(WorldBuilder& wb) {
 }
 
 void AddPlanar(WorldBuilder& wb) {
+  // 18 m x 12 m: about half the width of the default views.
   const int wall = wb.AddFacet(
       "wall",
-      {Vector3d(-6, 0, 0.5), Vector3d(6, 0, 0.5), Vector3d(6, 0, 8.5), Vector3d(-6, 0, 8.5)},
+      {Vector3d(-9, 0, 0.5), Vector3d(9, 0, 0.5), Vector3d(9, 0, 12.5), Vector3d(-9, 0, 12.5)},
       Plaster({196, 204, 212}, 71));
   const std::vector<Texture> panels = {
       Bricks(),
@@ -445,12 +446,12 @@ void AddPlanar(WorldBuilder& wb) {
   };
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 4; ++c) {
-      const double u0 = 0.5 + 2.85 * c, v0 = 0.6 + 2.5 * r;
-      wb.AddDecal(wall, "panel_" + std::to_string(r) + std::to_string(c), u0, v0, u0 + 2.3,
-                  v0 + 1.9, panels[static_cast<size_t>(4 * r + c)]);
+      const double u0 = 0.75 + 4.275 * c, v0 = 0.9 + 3.75 * r;
+      wb.AddDecal(wall, "panel_" + std::to_string(r) + std::to_string(c), u0, v0, u0 + 3.45,
+                  v0 + 2.85, panels[static_cast<size_t>(4 * r + c)]);
     }
   }
-  wb.SetLookAt(Vector3d(0, 0, 4.5));
+  wb.SetLookAt(Vector3d(0, 0, 6.5));
 }
 
 }  // namespace

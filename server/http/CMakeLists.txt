@@ -6,12 +6,5 @@ sv_add_library(sv_http
           service.cc http_server.cc serve.cc
   DEPS sv_scene sv_util nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE_DEPS Boost::headers)
-# Engine modules plug in through engine.cc only, when this build has them.
-if(TARGET sv_synth)
-  target_link_libraries(sv_http PRIVATE sv_synth)
-  set_property(SOURCE engine.cc APPEND PROPERTY COMPILE_DEFINITIONS SV_HAVE_SYNTH=1)
-endif()
-if(TARGET sv_transfer)
-  target_link_libraries(sv_http PRIVATE sv_transfer)
-  set_property(SOURCE engine.cc APPEND PROPERTY COMPILE_DEFINITIONS SV_HAVE_TRANSFER=1)
-endif()
+# The engine (core/pipeline) is called from engine.cc only.
+target_link_libraries(sv_http PRIVATE sv_pipeline sv_synth)

@@ -1,52 +1,43 @@
-// Glue between the service and the engine modules, the one file that names them. Each module is
-// compiled in when its target exists in the build (server/http/CMakeLists.txt defines
-// SV_HAVE_<MODULE>):
-//  * transfer (core/transfer): the pair geometry is computed once in Prepare
-//    (ComputeSceneGeometry) and every POST /transfer runs RunTransferRequest on it.
-//  * render (core/render, core/mesh, core/codec): not wired in yet, so Render throws
-//    EngineUnavailable (HTTP 503 "engine_unavailable"); server/README.md ("Engine integration")
-//    lists what goes where: the GlShareGroup in Engine(), a context and Renderer per worker in
-//    CreateWorkerState, tessellations and SceneTextures in Prepare, plan + draw + encode in Render.
+// Glue between the service and the engine (core/pipeline), the one file of server/http that names
+// the engine modules: the GL share group is created once (Engine()), every render worker gets its
+// own context and Renderer on its thread (CreateWorkerState), a scene's precomputation and its
+// textures are built once when it is loaded (Prepare), and every request runs the same pipeline
+// as `sparseview render` (Transfer, Render).
 #include "server/http/engine.h"
 
-#include "core/util/error.h"
+#include <algorithm>
+#include <mutex>
 
-#if SV_HAVE_SYNTH
+#include "core/codec/codec.h"
+#include "core/pipeline/novel_view.h"
+#include "core/pipeline/render_novel_view.h"
+#include "core/render/gl_context.h"
+#include "core/render/renderer.h"
+#include "core/render/scene_textures.h"
 #include "core/synth/synth.h"
-#endif
-#if SV_HAVE_TRANSFER
-#include "core/transfer/scene_geometry.h"
 #include "core/transfer/transfer.h"
-#endif
+#include "core/util/error.h"
 
 namespace sv::server {
 
-#if SV_HAVE_TRANSFER
-struct PairGeometryCache {
-  SceneGeometry geometry;
+struct EngineSceneState {
+  ScenePrecomputation pre;
+  std::shared_ptr<const render::SceneTextures> textures;  // null without GL
 };
-#else
-struct PairGeometryCache {};
-#endif
-struct TessellationCache {};
-struct SceneTexturesCache {};
 
-struct Engine::Impl {};
-
-#ifndef SV_HAVE_TRANSFER
-#define SV_HAVE_TRANSFER 0
-#endif
+struct Engine::Impl {
+  std::shared_ptr<render::GlShareGroup> group;  // null when no GL context could be created
+  std::string gl_error;                         // why, when group is null
+};
 
 namespace {
 
-class NoEngineWorker : public WorkerState {};
-
-constexpr const char* kNoRender =
-    "the render engine is not part of this build (core/render and core/codec are not wired into "
-    "the server yet); the scene store and the other endpoints work";
-constexpr const char* kNoTransfer =
-    "the transfer engine is not part of this build (core/transfer is not wired into the server "
-    "yet); the scene store and the other endpoints work";
+class RenderWorker : public WorkerState {
+ public:
+  std::unique_ptr<render::GlContext> context;
+  std::unique_ptr<render::Renderer> renderer;
+  std::string error;  // Why this worker cannot render (context creation failed).
+};
 
 std::size_t CpuBytes(const Scene& scene) {
   std::size_t bytes = sizeof(Scene);
@@ -58,92 +49,147 @@ std::size_t CpuBytes(const Scene& scene) {
   return bytes;
 }
 
+std::size_t PrecomputationBytes(const ScenePrecomputation& pre) {
+  std::size_t bytes = sizeof(ScenePrecomputation);
+  for (const auto& v : pre.geometry.views)
+    bytes += sizeof(ViewFrame) + v.index.size() * (sizeof(PointId) + sizeof(int) + 16);
+  for (const PairGeometry& p : pre.geometry.pairs)
+    bytes += sizeof(PairGeometry) + p.points.size() * sizeof(PairPoint) +
+             p.X.size() * sizeof(Eigen::Vector4d) + p.X_covariance.size() * sizeof(Eigen::Matrix4d);
+  bytes += pre.meshes->Bytes();
+  return bytes;
+}
+
 }  // namespace
 
 Engine::Engine(EngineOptions options)
-    : options_(std::move(options)), impl_(std::make_unique<Impl>()) {}
+    : options_(std::move(options)), impl_(std::make_unique<Impl>()) {
+  render::GlContextOptions gl;
+  gl.backend = render::ParseGlBackend(options_.gl, "--gl");
+  try {
+    impl_->group = render::GlShareGroup::Create(gl);
+  } catch (const std::exception& e) {
+    impl_->gl_error = e.what();
+  }
+}
 
 Engine::~Engine() = default;
 
-bool Engine::TransferBuilt() {
-  return SV_HAVE_TRANSFER;
-}
-
-bool Engine::RenderBuilt() {
-  return false;
+bool Engine::RenderAvailable() const {
+  return impl_->group != nullptr;
 }
 
 nlohmann::json Engine::Readiness() const {
-  return {{"ok", false},
-          {"transfer", TransferBuilt()},
-          {"render", RenderBuilt()},
-          {"gl", options_.gl},
-          {"detail", kNoRender}};
+  if (!impl_->group)
+    return {{"ok", false},
+            {"gl", options_.gl},
+            {"detail", "no OpenGL context (renders answer 503): " + impl_->gl_error}};
+  const auto& info = impl_->group->info();
+  return {{"ok", true},
+          {"gl", info.platform},
+          {"gl_renderer", info.renderer},
+          {"gl_version", info.version},
+          {"software", info.software},
+          {"detail", "GL context on " + info.platform + " (" + info.renderer + ")"}};
 }
 
 std::unique_ptr<WorkerState> Engine::CreateWorkerState() const {
-  return std::make_unique<NoEngineWorker>();
+  auto w = std::make_unique<RenderWorker>();
+  if (!impl_->group) {
+    w->error = impl_->gl_error;
+    return w;
+  }
+  try {
+    w->context = impl_->group->CreateContext();
+    w->renderer = std::make_unique<render::Renderer>(*w->context);
+  } catch (const std::exception& e) {
+    w->renderer.reset();
+    w->context.reset();
+    w->error = e.what();
+  }
+  return w;
 }
 
 std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
   auto loaded = std::make_shared<LoadedScene>();
-  loaded->memory.cpu_bytes = CpuBytes(scene);
-  loaded->scene = std::move(scene);
-#if SV_HAVE_TRANSFER
-  // Pair geometry once per scene (issue 3): F, epipoles, residuals, reconstruction per pair.
-  auto pairs = std::make_shared<PairGeometryCache>();
-  pairs->geometry = ComputeSceneGeometry(loaded->scene);
-  nlohmann::json summary = nlohmann::json::array();
-  std::size_t bytes = sizeof(SceneGeometry);
-  for (const auto& v : pairs->geometry.views)
-    bytes += sizeof(ViewFrame) + v.index.size() * (sizeof(PointId) + sizeof(int) + 16);
-  for (const PairGeometry& p : pairs->geometry.pairs) {
-    bytes += sizeof(PairGeometry) + p.points.size() * sizeof(PairPoint) +
-             p.X.size() * sizeof(Eigen::Vector4d) + p.X_covariance.size() * sizeof(Eigen::Matrix4d);
+  auto state = std::make_shared<EngineSceneState>();
+  state->pre = PrecomputeScene(scene);
+  if (impl_->group) state->textures = render::SceneTextures::Upload(impl_->group, scene);
+
+  loaded->memory.cpu_bytes = CpuBytes(scene) + PrecomputationBytes(state->pre);
+  loaded->memory.gpu_bytes = state->textures ? state->textures->gl_bytes() : 0;
+  nlohmann::json pairs = nlohmann::json::array();
+  for (const PairGeometry& p : state->pre.geometry.pairs) {
     double max_px = 0.0;
     for (const PairPoint& q : p.points)
       if (q.inlier) max_px = std::max(max_px, q.residual.Max());
-    summary.push_back({{"views", {p.view_a, p.view_b}},
-                       {"has_fundamental", p.has_fundamental},
-                       {"inliers", p.num_inliers},
-                       {"rms_epipolar_px", p.rms_epipolar_px},
-                       {"max_epipolar_px", max_px},
-                       {"sigma_px", p.sigma_px},
-                       {"degenerate", p.degenerate}});
+    pairs.push_back({{"views", {p.view_a, p.view_b}},
+                     {"has_fundamental", p.has_fundamental},
+                     {"inliers", p.num_inliers},
+                     {"rms_epipolar_px", p.rms_epipolar_px},
+                     {"max_epipolar_px", max_px},
+                     {"sigma_px", p.sigma_px},
+                     {"degenerate", p.degenerate}});
   }
-  loaded->memory.cpu_bytes += bytes;
-  loaded->engine_summary["pairs"] = std::move(summary);
-  loaded->pair_geometry = std::move(pairs);
-#endif
+  nlohmann::json triangles = nlohmann::json::array();
+  std::vector<int> all(scene.views.size());
+  for (size_t v = 0; v < all.size(); ++v)
+    all[v] = int(v);
+  for (int v : all) {
+    const auto& t = state->pre.meshes->Get(scene, state->pre.geometry, v, all)->tess;
+    triangles.push_back({{"view", t.view},
+                         {"triangles", t.counts.triangles},
+                         {"degenerate_dropped", t.counts.degenerate_dropped},
+                         {"excluded", t.counts.excluded},
+                         {"crossings", t.counts.crossings}});
+  }
+  loaded->engine_summary["pairs"] = std::move(pairs);
+  loaded->engine_summary["triangles"] = std::move(triangles);
+  loaded->engine_summary["render"] = state->textures != nullptr;
+  loaded->engine_summary["precompute_ms"] = {{"geometry", state->pre.geometry_ms},
+                                             {"meshes", state->pre.mesh_ms}};
+  loaded->scene = std::move(scene);
+  loaded->engine = std::move(state);
   return loaded;
 }
 
 nlohmann::json Engine::Transfer(const LoadedScene& scene, const nlohmann::json& seeds) const {
-#if SV_HAVE_TRANSFER
-  if (!scene.pair_geometry) throw EngineUnavailable("the scene has no pair geometry");
-  return RunTransferRequest(scene.scene, scene.pair_geometry->geometry, seeds);
-#else
-  (void)scene;
-  (void)seeds;
-  throw EngineUnavailable(kNoTransfer);
-#endif
+  if (!scene.engine) throw EngineUnavailable("the scene was not prepared by the engine");
+  return RunTransferRequest(scene.scene, scene.engine->pre.geometry, seeds);
 }
 
-RenderOutput Engine::Render(WorkerState&, const LoadedScene&, const nlohmann::json&,
-                            const RenderOptions&) const {
-  throw EngineUnavailable(kNoRender);
+RenderOutput Engine::Render(WorkerState& worker, const LoadedScene& scene,
+                            const nlohmann::json& seeds, const RenderOptions& options) const {
+  auto& w = static_cast<RenderWorker&>(worker);
+  if (!w.renderer) throw EngineUnavailable("no OpenGL context on this render worker: " + w.error);
+  if (!scene.engine || !scene.engine->textures)
+    throw EngineUnavailable("the scene's textures are not on the GPU (no GL context at load)");
+  const NovelViewPlan plan = PlanNovelView(scene.scene, scene.engine->pre, seeds);
+  NovelViewOutputOptions out;
+  out.encode.format = options.format == "jpeg" ? codec::ImageFormat::kJpeg : codec::ImageFormat::kPng;
+  out.encode.jpeg_quality = options.quality;
+  out.encode.background = {std::uint8_t(options.background[0]), std::uint8_t(options.background[1]),
+                           std::uint8_t(options.background[2])};
+  for (const std::string& o : options.overlay) {
+    out.overlay.triangles = out.overlay.triangles || o == "triangles";
+    out.overlay.gaps = out.overlay.gaps || o == "gaps";
+    out.overlay.uncertainty = out.overlay.uncertainty || o == "uncertainty";
+    out.overlay.epipolar = out.overlay.epipolar || o == "epipolar";
+  }
+  RenderedNovelView image = RenderNovelView(*w.renderer, *scene.engine->textures, plan, out);
+  RenderOutput result;
+  result.bytes.assign(reinterpret_cast<const char*>(image.bytes.data()), image.bytes.size());
+  result.content_type = codec::MimeType(out.encode.format);
+  result.timing_ms = plan.timing_ms;
+  result.timing_ms.insert(result.timing_ms.end(), image.timing_ms.begin(), image.timing_ms.end());
+  return result;
 }
 
 bool Engine::WriteDemoScene(const std::filesystem::path& dir) {
-#if SV_HAVE_SYNTH
   synth::SynthOptions options;
   options.preset = synth::Preset::kHouseOccluded;
   synth::WriteSynthScene(synth::Synthesize(options), dir);
   return true;
-#else
-  (void)dir;
-  return false;
-#endif
 }
 
 }  // namespace sv::server

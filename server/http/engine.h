@@ -1,9 +1,8 @@
-// The one place where the HTTP service calls the rendering engine: pair geometry and transfer
-// (core/geometry, core/transfer; issue 3), tessellation and render plan (core/mesh), GL rendering
-// and encoding (core/render, core/codec; issue 5). Everything else in server/http depends only on
-// this header, so the engine modules plug in by filling engine.cc, and a build without them still
-// serves the scene store while /transfer and /render answer 503 "engine_unavailable" (never a
-// made-up report or image).
+// The one place where the HTTP service calls the rendering engine (core/pipeline: pair geometry,
+// transfer, tessellation, render plan, GL rendering and encoding). Everything else in server/http
+// depends only on this header. When no GL context can be created (no EGL or OSMesa driver),
+// the service still stores scenes and answers /transfer, while /render answers 503
+// "engine_unavailable" with the reason and /readyz says not ready (never a made-up image).
 //
 // Threads: Prepare runs on the upload worker (PUT) or on whichever thread first needs an evicted
 // scene; Transfer and Render run on render workers, each of which owns a WorkerState (its GL
@@ -28,11 +27,10 @@ struct EngineOptions {
   std::string gl = "auto";  // auto | egl | osmesa (--gl, else $SPARSEVIEW_GL).
 };
 
-// Per-scene state that the engine computes once at load, defined in engine.cc (so that the store
-// and the handlers do not depend on the engine's modules).
-struct PairGeometryCache;   // Fundamental matrix, epipoles and residuals per source pair.
-struct TessellationCache;   // Constrained Delaunay triangulation of every source view.
-struct SceneTexturesCache;  // The source images as GL textures of the workers' share group.
+// Per-scene state that the engine computes once at load (pair geometry, tessellations, order
+// graphs, T-junction candidates, GL textures), defined in engine.cc so that the store and the
+// handlers do not depend on the engine's modules.
+struct EngineSceneState;
 
 struct MemoryEstimate {
   std::size_t cpu_bytes = 0;  // Decoded pixels, points, precomputation.
@@ -44,12 +42,10 @@ struct MemoryEstimate {
 // hold a shared_ptr snapshot, so replacing or deleting the scene never pulls it from under them).
 struct LoadedScene {
   Scene scene;  // Validated by LoadScene, pixels decoded.
-  std::shared_ptr<const PairGeometryCache> pair_geometry;  // null until core/geometry is built in.
-  std::shared_ptr<const TessellationCache> tessellations;  // null until core/mesh is built in.
-  std::shared_ptr<const SceneTexturesCache> textures;      // null until core/render is built in.
+  std::shared_ptr<const EngineSceneState> engine;  // Set by Engine::Prepare.
   MemoryEstimate memory;
   // What the engine adds to the scene summary (GET /v1/scenes/{name}): "pairs" with F residuals,
-  // "triangles" per view. An empty object when those modules are not built.
+  // "triangles" per view.
   nlohmann::json engine_summary = nlohmann::json::object();
 };
 
@@ -89,9 +85,9 @@ class Engine {
   Engine(const Engine&) = delete;
   Engine& operator=(const Engine&) = delete;
 
-  // Whether this build has the transfer / render modules.
-  static bool TransferBuilt();
-  static bool RenderBuilt();
+  // Whether transfers / renders can run (renders: the GL share group was created).
+  static bool TransferBuilt() { return true; }
+  bool RenderAvailable() const;
 
   // Readiness for GET /readyz: {"ok": bool, "detail": "..."}; checks the GL share group when
   // rendering is built.
@@ -113,8 +109,8 @@ class Engine {
   RenderOutput Render(WorkerState& worker, const LoadedScene& scene, const nlohmann::json& seeds,
                       const RenderOptions& options) const;
 
-  // The built-in demo scene written into `dir` (empty directory), or false when this build
-  // cannot generate it (core/synth not built in).
+  // Writes the built-in demo scene (core/synth, house with an occluding box) into `dir` (an
+  // empty directory); returns true.
   static bool WriteDemoScene(const std::filesystem::path& dir);
 
   struct Impl;

@@ -309,7 +309,9 @@ json SummarizeScene(const SceneStore& store, const SceneSnapshot& v) {
        {{"loaded", info.loaded},
         {"cpu_bytes", info.memory.cpu_bytes},
         {"gpu_bytes", info.memory.gpu_bytes}}},
-      {"engine", {{"transfer", Engine::TransferBuilt()}, {"render", Engine::RenderBuilt()}}}};
+      {"engine",
+       {{"transfer", Engine::TransferBuilt()},
+        {"render", info.engine_summary.value("render", false)}}}};
   return doc;
 }
 

@@ -230,10 +230,10 @@ PinholeCamera TurnAway(const std::vector<PinholeCamera>& v) {
   return synth::InterpolateCameras(v[0], v[1], 0.8);
 }
 // Strong parallax between the box and the house: the box slides over the wall behind it.
-PinholeCamera Wide(const std::vector<PinholeCamera>& v) {
+[[maybe_unused]] PinholeCamera Wide(const std::vector<PinholeCamera>& v) {
   return synth::InterpolateCameras(v[1], v[2], 1.4);
 }
-PinholeCamera BehindAside(const std::vector<PinholeCamera>& v) {
+[[maybe_unused]] PinholeCamera BehindAside(const std::vector<PinholeCamera>& v) {
   return synth::MoveCamera(v[1], {5.0, -0.5, -7.0});
 }
 PinholeCamera Near(const std::vector<PinholeCamera>& v) {
@@ -288,7 +288,15 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"transfer_occluded_behind_noise05", synth::Preset::kHouseOccluded, 1, 0,
                            Behind, true, false, true, true, 0.5},
                       Case{"transfer_occluded_turn_away_noise05", synth::Preset::kHouseOccluded, 0,
-                           1, TurnAway, true, false, true, true, 0.5}),
+                           1, TurnAway, true, false, true, true, 0.5},
+                      Case{"transfer_occluded_behind", synth::Preset::kHouseOccluded, 1, 0,
+                           Behind, true, false, true, true, 0.0},
+                      Case{"transfer_occluded_turn_away", synth::Preset::kHouseOccluded, 0, 1,
+                           TurnAway, true, false, true, true, 0.0},
+                      Case{"transfer_occluded_near_noise05", synth::Preset::kHouseOccluded, 1, 2,
+                           Near, true, false, true, true, 0.5},
+                      Case{"transfer_house_between_noise05", synth::Preset::kHouse, 1, 2, Between,
+                           true, false, true, true, 0.5}),
     [](const ::testing::TestParamInfo<Case>& i) { return i.param.name; });
 #endif
 

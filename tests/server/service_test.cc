@@ -130,12 +130,12 @@ TEST(Service, HealthListAndMetrics) {
 TEST(Service, ReadinessReflectsTheEngine) {
   ServiceFixture f;
   Response r = f.Call("GET", "/readyz");
-  if (Engine::RenderBuilt()) {
+  if (f.engine.RenderAvailable()) {
     EXPECT_EQ(r.status, 200) << r.body;
   } else {
-    // Without the render engine the service cannot do its main job: not ready, and says why.
+    // Without a GL context the service cannot do its main job: not ready, and says why.
     const json j = ExpectError(r, 503, "not_ready");
-    EXPECT_NE(j["error"]["message"].get<std::string>().find("not part of this build"),
+    EXPECT_NE(j["error"]["message"].get<std::string>().find("no OpenGL context"),
               std::string::npos);
   }
   f.service.SetDraining();
@@ -258,10 +258,10 @@ TEST(Service, TransferAndRenderValidateThenUseTheEngine) {
     ExpectError(f.Call("POST", url, kSeeds.dump(), {{"content-type", "text/plain"}}), 415,
                 "unsupported_media_type");
     Response r = f.Call("POST", url, kSeeds.dump(), {{"content-type", "application/json"}});
-    const bool built = op == "render" ? Engine::RenderBuilt() : Engine::TransferBuilt();
-    if (!built) {
+    const bool available = op == "render" ? f.engine.RenderAvailable() : true;
+    if (!available) {
       const json j = ExpectError(r, 503, "engine_unavailable");
-      EXPECT_NE(j["error"]["message"].get<std::string>().find("not part of this build"),
+      EXPECT_NE(j["error"]["message"].get<std::string>().find("no OpenGL context"),
                 std::string::npos);
       EXPECT_EQ(HeaderOf(r, "Retry-After"), "");  // Not an overload: retrying will not help.
       EXPECT_TRUE(r.body.find("png") == std::string::npos || r.content_type == "application/json");

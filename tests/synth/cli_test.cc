@@ -1,8 +1,8 @@
 // `sparseview synth` as a user runs it: writes a scene the loader accepts (plus ground truth),
 // or the VGG layout; refuses bad options with exit code 2 and a message naming the option.
-#include <fstream>
-
 #include <gtest/gtest.h>
+
+#include <fstream>
 
 #include "core/scene/scene_io.h"
 #include "core/synth/synth.h"

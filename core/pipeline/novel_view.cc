@@ -1,0 +1,345 @@
+#include "core/pipeline/novel_view.h"
+
+#include <algorithm>
+#include <chrono>
+#include <unordered_map>
+#include <unordered_set>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/mesh/oriented_epipole.h"
+#include "core/transfer/report.h"
+#include "core/util/error.h"
+
+namespace sv {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// F_b_from_a of the pair (a, b) in this direction, when the pair has one.
+std::optional<Eigen::Matrix3d> PairF(const SceneGeometry& g, int a, int b) {
+  const PairGeometry* p = g.FindPair(a, b);
+  if (p == nullptr || !p->has_fundamental) return std::nullopt;
+  if (p->view_a == a) return p->F_b_from_a;
+  return Eigen::Matrix3d(p->F_b_from_a.transpose());
+}
+
+// The used source that shares the most points with `view` and has F with it: the partner for
+// T-junction recovery (the paper's two-view setting), or -1.
+int TJunctionPartner(const ScenePrecomputation& pre, const TransferResult& r, int view) {
+  int best = -1;
+  size_t best_shared = 0;
+  for (int w : r.views) {
+    if (w == view) continue;
+    const PairGeometry* p = pre.geometry.FindPair(view, w);
+    if (p == nullptr || !p->has_fundamental || p->degenerate) continue;
+    bool in_use = false;
+    for (const PairLink& l : r.pairs)
+      in_use = in_use || (std::min(l.view_a, l.view_b) == std::min(view, w) &&
+                          std::max(l.view_a, l.view_b) == std::max(view, w));
+    if (!in_use) continue;
+    if (p->points.size() > best_shared) {
+      best_shared = p->points.size();
+      best = w;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+std::size_t SourceMesh::Bytes() const {
+  std::size_t bytes = sizeof(SourceMesh) + tess.vertices.size() * sizeof(mesh::TessVertex) +
+                      tess.triangles.size() * sizeof(mesh::TessTriangle) +
+                      (tess.vertex_triangles.size() + tess.vertex_triangle_begin.size() +
+                       2 * tess.vertex_neighbours.size() + tess.vertex_neighbour_begin.size()) *
+                          sizeof(int) +
+                      tess.vertex_of_point.size() * 32 + graph.pairs.size() * sizeof(mesh::AdjacentPair);
+  for (const auto& [w, tj] : tjunctions)
+    bytes += tj.size() * sizeof(mesh::TJunction);
+  return bytes;
+}
+
+std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
+                                                       const SceneGeometry& geometry, int view,
+                                                       std::vector<int> views) const {
+  std::sort(views.begin(), views.end());
+  views.erase(std::unique(views.begin(), views.end()), views.end());
+  if (view < 0 || view >= int(scene.views.size()) ||
+      !std::binary_search(views.begin(), views.end(), view))
+    throw std::logic_error("SourceMeshCache::Get: view not among the used views");
+  const auto key = std::make_pair(view, views);
+  // Built under the lock: a mesh takes milliseconds, and a second worker asking for the same one
+  // would only build it twice.
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (auto it = cache_.find(key); it != cache_.end()) return it->second;
+  const auto t0 = Clock::now();
+  auto m = std::make_shared<SourceMesh>();
+  m->view = view;
+  m->views = views;
+  const SceneView& full = scene.views[size_t(view)];
+  // Keep the points another used view shares (transferable) and those of excluded regions.
+  std::unordered_set<PointId> keep;
+  for (const ViewPoint& p : full.points)
+    for (int w : views)
+      if (w != view && geometry.views[size_t(w)].Find(p.id)) {
+        keep.insert(p.id);
+        break;
+      }
+  if (auto it = full.extra.find("excluded_regions"); it != full.extra.end() && it->is_array())
+    for (const auto& region : *it)
+      if (region.is_array())
+        for (const auto& id : region)
+          if (id.is_number_integer()) keep.insert(id.get<PointId>());
+  SceneView filtered;
+  filtered.image = full.image;
+  filtered.width = full.width;
+  filtered.height = full.height;
+  filtered.extra = full.extra;
+  for (const ViewPoint& p : full.points)
+    if (keep.count(p.id)) filtered.points.push_back(p);
+  for (const ViewEdge& e : full.edges)
+    if (keep.count(e.a) && keep.count(e.b)) filtered.edges.push_back(e);
+  m->tess = mesh::TessellateView(filtered, view, options_.tessellation);
+  m->graph = mesh::BuildOrderGraph(m->tess);
+  for (int w : views) {
+    if (w == view) continue;
+    const auto F_w_from_v = PairF(geometry, view, w);
+    if (!F_w_from_v) continue;
+    m->tjunctions[w] =
+        mesh::DetectTJunctions(m->tess, scene.views[size_t(w)], *F_w_from_v, options_.tjunction);
+  }
+  if (options_.photo_consistency && !full.pixels.empty()) {
+    const auto grey = [&](int v) {
+      const cv::Mat& px = scene.views[size_t(v)].pixels;
+      cv::Mat g;
+      if (px.channels() == 1) {
+        g = px;
+      } else {
+        cv::cvtColor(px, g, px.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+      }
+      return g;
+    };
+    std::vector<mesh::ConsistencyPartner> partners;
+    for (int w : views) {
+      if (w == view || scene.views[size_t(w)].pixels.empty()) continue;
+      const auto F_w_from_v = PairF(geometry, view, w);
+      if (!F_w_from_v) continue;
+      mesh::ConsistencyPartner p;
+      p.grey = grey(w);
+      p.F_w_from_v = *F_w_from_v;
+      p.x_in_w.resize(m->tess.vertices.size());
+      const SceneView& sw = scene.views[size_t(w)];
+      for (size_t i = 0; i < m->tess.vertices.size(); ++i) {
+        const auto& tv = m->tess.vertices[i];
+        if (!tv.is_scene_point) continue;
+        if (const auto k = geometry.views[size_t(w)].Find(tv.id))
+          p.x_in_w[i] = Eigen::Vector2d(sw.points[size_t(*k)].x, sw.points[size_t(*k)].y);
+      }
+      partners.push_back(std::move(p));
+    }
+    m->consistency =
+        mesh::ScoreTriangleConsistency(m->tess, grey(view), partners, options_.consistency);
+  } else {
+    m->consistency.weight.assign(m->tess.triangles.size(), 1.0f);
+  }
+  m->build_ms = Ms(t0, Clock::now());
+  cache_[key] = m;
+  return m;
+}
+
+std::size_t SourceMeshCache::size() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return cache_.size();
+}
+
+std::size_t SourceMeshCache::Bytes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::size_t bytes = 0;
+  for (const auto& [k, m] : cache_)
+    bytes += m->Bytes();
+  return bytes;
+}
+
+ScenePrecomputation PrecomputeScene(const Scene& scene, const PrecomputeOptions& options) {
+  ScenePrecomputation pre;
+  const auto t0 = Clock::now();
+  pre.geometry = ComputeSceneGeometry(scene, options.geometry);
+  const auto t1 = Clock::now();
+  pre.meshes = std::make_shared<SourceMeshCache>(options);
+  std::vector<int> all(scene.views.size());
+  for (size_t v = 0; v < all.size(); ++v)
+    all[v] = int(v);
+  for (int v : all)
+    pre.meshes->Get(scene, pre.geometry, v, all);
+  pre.geometry_ms = Ms(t0, t1);
+  pre.mesh_ms = Ms(t1, Clock::now());
+  return pre;
+}
+
+NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
+                            const nlohmann::json& seeds_document, NovelViewOptions options,
+                            const std::string& source) {
+  if (pre.geometry.views.size() != scene.views.size() || !pre.meshes)
+    throw std::logic_error("PlanNovelView: the precomputation belongs to another scene");
+  NovelViewPlan out;
+  const auto t0 = Clock::now();
+  const SeedsDocument doc = ParseSeedsDocument(seeds_document, source);
+  if (doc.method) options.transfer.method = ParseTransferMethod(*doc.method);
+  if (doc.sources && options.transfer.sources.empty()) options.transfer.sources = *doc.sources;
+  out.transfer = Transfer(scene, pre.geometry, doc, options.transfer);
+  const TransferResult& r = out.transfer;
+  out.warnings = r.warnings;
+  const auto t1 = Clock::now();
+
+  std::unordered_map<PointId, mesh::NovelVertex> by_id;
+  by_id.reserve(r.points.size());
+  for (const TransferredPoint& p : r.points)
+    if (p.valid) by_id[p.id] = {p.x, true, p.sigma};
+
+  std::vector<mesh::SourceRequest> requests;
+  std::vector<std::shared_ptr<const SourceMesh>> meshes;  // Keeps the requests' pointers alive.
+  for (const int v : options.draw_sources)
+    if (r.Source(v) == nullptr)
+      throw InputError("draw source " + std::to_string(v) +
+                       " is not one of the views the transfer used " +
+                       nlohmann::json(r.views).dump());
+  for (const SourceLink& link : r.sources) {
+    const int v = link.view;
+    if (!options.draw_sources.empty() &&
+        std::find(options.draw_sources.begin(), options.draw_sources.end(), v) ==
+            options.draw_sources.end())
+      continue;
+    const SceneView& view = scene.views[size_t(v)];
+    meshes.push_back(pre.meshes->Get(scene, pre.geometry, v, r.views));
+    const SourceMesh& m = *meshes.back();
+    mesh::SourceRequest req;
+    req.view = v;
+    req.tess = &m.tess;
+    req.graph = &m.graph;
+    req.triangle_weight = &m.consistency.weight;
+    req.F_novel_from_src = link.F_novel_from_src;
+    req.novel = mesh::NovelVerticesById(*req.tess, by_id);
+
+    // Orientation from the seeds this view shows (observed positions in both images).
+    std::vector<Eigen::Vector2d> xs, xn;
+    for (const Seed& s : doc.seeds) {
+      const auto i = pre.geometry.views[size_t(v)].Find(s.id);
+      if (!i) continue;
+      xs.emplace_back(view.points[size_t(*i)].x, view.points[size_t(*i)].y);
+      xn.emplace_back(s.x, s.y);
+    }
+    const auto oriented = mesh::OrientEpipoles(link.F_novel_from_src, xs, xn,
+                                               {view.width, view.height}, {doc.width, doc.height});
+    if (!oriented) {
+      out.warnings.push_back("view " + std::to_string(v) +
+                             ": the epipoles could not be oriented (degenerate F between the "
+                             "novel view and this view); its triangles are not drawn");
+      continue;
+    }
+    req.epipoles = *oriented;
+    if (oriented->support < 0.9)
+      out.warnings.push_back(
+          "view " + std::to_string(v) + ": only " +
+          std::to_string(int(100 * oriented->support + 0.5)) +
+          "% of the seeds are in front of both cameras under the chosen epipole orientation; the "
+          "painter's order may be reversed");
+
+    if (options.tjunctions) {
+      const int w = TJunctionPartner(pre, r, v);
+      const auto it = w < 0 ? m.tjunctions.end() : m.tjunctions.find(w);
+      if (it != m.tjunctions.end() && !it->second.empty()) {
+        const mesh::TransferFn transfer = [&, v, w](const Eigen::Vector2d& x_s,
+                                                    const Eigen::Vector2d& x_o)
+            -> std::optional<mesh::NovelVertex> {
+          const auto p = TransferCorrespondence(r, pre.geometry, v, x_s, w, x_o);
+          if (!p || !p->valid) return std::nullopt;
+          return mesh::NovelVertex{p->x, true, p->sigma};
+        };
+        req.tjunctions = int(it->second.size());
+        req.overrides = mesh::TJunctionOverrides(*req.tess, it->second, req.novel,
+                                                 link.F_novel_from_src, transfer);
+      }
+    }
+    out.epipoles.push_back(req.epipoles);
+    requests.push_back(std::move(req));
+  }
+  out.plan = mesh::BuildRenderPlan(doc.width, doc.height, requests);
+  const int width = options.width > 0 ? options.width : doc.width;
+  const int height = options.height > 0 ? options.height : doc.height;
+  if (width != doc.width || height != doc.height) ScalePlan(&out.plan, width, height);
+  const auto t2 = Clock::now();
+  out.timing_ms = {{"transfer", Ms(t0, t1)}, {"plan", Ms(t1, t2)}};
+  return out;
+}
+
+void ScalePlan(RenderPlan* plan, int new_width, int new_height) {
+  if (new_width <= 0 || new_height <= 0)
+    throw InputError("output size " + std::to_string(new_width) + "x" +
+                     std::to_string(new_height) + " is not positive");
+  const double sx = double(new_width) / plan->width, sy = double(new_height) / plan->height;
+  // new_from_old on homogeneous pixels: x' = (x + 0.5) s - 0.5.
+  Eigen::Matrix3d S;
+  S << sx, 0, 0.5 * sx - 0.5, 0, sy, 0.5 * sy - 0.5, 0, 0, 1;
+  const Eigen::Matrix3d old_from_new = S.inverse();
+  for (SourcePlan& s : plan->sources) {
+    for (PlanTriangle& t : s.triangles) {
+      for (auto& d : t.dst)
+        d = (S * d.homogeneous()).hnormalized();
+      t.src_from_dst = t.src_from_dst * old_from_new;
+    }
+  }
+  plan->width = new_width;
+  plan->height = new_height;
+}
+
+nlohmann::json TriangleCountsToJson(const TriangleCounts& c) {
+  return {{"total", c.total},
+          {"drawn", c.drawn},
+          {"culled_backfacing", c.culled_backfacing},
+          {"tjunctions", c.tjunctions},
+          {"order_cycles_broken", c.order_cycles_broken},
+          {"degenerate_dropped", c.degenerate_dropped},
+          {"invalid", c.invalid}};
+}
+
+nlohmann::json NovelViewReport(const NovelViewPlan& plan, const TimingList& timing) {
+  nlohmann::json j = TransferReportToJson(plan.transfer);
+  j["format"] = "sparseview-render-report";
+  j["output"] = {{"width", plan.plan.width}, {"height", plan.plan.height}};
+  j["triangles"] = TriangleCountsToJson(plan.plan.counts);
+  nlohmann::json per_source = nlohmann::json::array();
+  for (size_t k = 0; k < plan.plan.sources.size(); ++k) {
+    const SourcePlan& s = plan.plan.sources[k];
+    nlohmann::json e = {{"view", s.view}, {"drawn", s.triangles.size()}};
+    if (k < plan.epipoles.size()) {
+      const auto& o = plan.epipoles[k];
+      e["novel_centre_in_src"] = {o.novel_centre_in_src.x(), o.novel_centre_in_src.y(),
+                                  o.novel_centre_in_src.z()};
+      e["novel_in_front_of_src"] = o.novel_in_front_of_src;
+      e["orientation_support"] = o.support;
+    }
+    per_source.push_back(std::move(e));
+  }
+  j["sources_plan"] = std::move(per_source);
+  j["warnings"] = plan.warnings;
+  nlohmann::json t = nlohmann::json::object();
+  double sum = 0.0;
+  bool has_total = false;
+  for (const auto& [k, v] : timing) {
+    t[k] = v;
+    if (k == "total") {
+      has_total = true;
+    } else {
+      sum += v;
+    }
+  }
+  if (!has_total) t["total"] = sum;
+  j["timing_ms"] = std::move(t);
+  return j;
+}
+
+}  // namespace sv

@@ -1,0 +1,133 @@
+// The per-request chain of sparseview, from a seeds document to a render plan (paper section 4,
+// stages 4-5, and 5.5): transfer every scene point into the novel view (core/transfer), orient the
+// epipoles (core/mesh/oriented_epipole.h), place the tessellation's vertices, recover T-junctions,
+// order and cull the triangles of every used source view and hand the RenderPlan to the renderer.
+// Everything that does not depend on the request (pair geometry; tessellations, order graphs and
+// T-junction candidates per source view and set of used views) is computed once and reused.
+//
+// Used by `sparseview render` and the HTTP service alike, so both produce the same pixels and the
+// same report for the same request.
+#pragma once
+
+#include <Eigen/Core>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/mesh/photo_consistency.h"
+#include "core/mesh/plan_builder.h"
+#include "core/mesh/tessellation.h"
+#include "core/mesh/tjunction.h"
+#include "core/mesh/visibility_order.h"
+#include "core/plan/render_plan.h"
+#include "core/scene/scene.h"
+#include "core/transfer/scene_geometry.h"
+#include "core/transfer/seeds.h"
+#include "core/transfer/transfer.h"
+
+namespace sv {
+
+using TimingList = std::vector<std::pair<std::string, double>>;
+
+struct PrecomputeOptions {
+  SceneGeometryOptions geometry;
+  mesh::TessellationOptions tessellation;
+  mesh::TJunctionOptions tjunction;
+  mesh::ConsistencyOptions consistency;
+  bool photo_consistency = true;  // Off: every triangle weighs 1 (comparisons).
+};
+
+// One source view's mesh for one set of used source views: what is triangulated is the view's
+// points that are seen in at least one OTHER used view (only those can be transferred; a triangle
+// with a corner the transfer cannot place would leave a hole), its edges between them as
+// constraints, and the points of its excluded regions. Built once per (view, set) and cached.
+struct SourceMesh {
+  int view = -1;
+  std::vector<int> views;  // The used source views it was built for (ascending, view included).
+  mesh::ViewTessellation tess;
+  mesh::OrderGraph graph;
+  // T-junctions of `view` against each other used view w with a fundamental matrix, by w.
+  std::map<int, std::vector<mesh::TJunction>> tjunctions;
+  // Photo-consistency of each triangle with the other used views (mesh/photo_consistency.h);
+  // all 1 when the scene's images are not decoded.
+  mesh::TriangleConsistency consistency;
+  double build_ms = 0.0;
+  std::size_t Bytes() const;
+};
+
+// Thread-safe cache of SourceMesh by (view, used views). Several render workers may ask for the
+// same entry at once: one builds it, the others wait for it.
+class SourceMeshCache {
+ public:
+  SourceMeshCache(const PrecomputeOptions& options) : options_(options) {}
+  // The mesh of `view` for the used source views `views` (must contain view). Throws InputError
+  // for a scene whose edges or excluded regions the tessellation refuses.
+  std::shared_ptr<const SourceMesh> Get(const Scene& scene, const SceneGeometry& geometry,
+                                        int view, std::vector<int> views) const;
+  std::size_t size() const;
+  std::size_t Bytes() const;
+
+ private:
+  PrecomputeOptions options_;
+  mutable std::mutex mutex_;
+  mutable std::map<std::pair<int, std::vector<int>>, std::shared_ptr<const SourceMesh>> cache_;
+};
+
+// Computed once per scene (scene load), read-only afterwards apart from the mesh cache's own
+// locking: safe to share between threads.
+struct ScenePrecomputation {
+  SceneGeometry geometry;  // F, epipoles, residuals per pair.
+  // Meshes per (view, used views); at load, every view's mesh for the set of all views.
+  std::shared_ptr<SourceMeshCache> meshes;
+  double geometry_ms = 0.0;
+  double mesh_ms = 0.0;  // The meshes built at load.
+};
+
+// Throws InputError for a scene whose edges or excluded regions the tessellation refuses.
+ScenePrecomputation PrecomputeScene(const Scene& scene, const PrecomputeOptions& options = {});
+
+struct NovelViewOptions {
+  TransferOptions transfer;  // Method and sources; the document's own fields win (as in transfer).
+  // Output size; 0 = the seeds document's width and height. The novel view is scaled, not cropped:
+  // seeds stay in the document's pixel frame.
+  int width = 0;
+  int height = 0;
+  bool tjunctions = true;  // Recover T-junctions (section 5.3); off for comparisons.
+  // Source views whose triangles are drawn; empty = every view the transfer used. A subset keeps
+  // the transfer's geometry (all views) and changes only the texture sources (comparisons).
+  std::vector<int> draw_sources;
+};
+
+struct NovelViewPlan {
+  TransferResult transfer;
+  RenderPlan plan;
+  // Per used source view (plan.sources order): orientation of the epipoles from the data.
+  std::vector<mesh::OrientedEpipoles> epipoles;
+  std::vector<std::string> warnings;  // Transfer warnings plus the plan's.
+  TimingList timing_ms;               // "transfer", "plan".
+};
+
+// Parses the document (InputError), transfers (GeometryError refusals as in Transfer), builds the
+// plan. `source` names the document in messages.
+NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
+                            const nlohmann::json& seeds_document, NovelViewOptions options = {},
+                            const std::string& source = "request body");
+
+// Scales a plan made for a width x height novel view to new_width x new_height (pixel centres
+// map to pixel centres' scaled positions: x' = (x + 0.5) * s - 0.5).
+void ScalePlan(RenderPlan* plan, int new_width, int new_height);
+
+// {"total", "drawn", "culled_backfacing", "tjunctions", "order_cycles_broken",
+//  "degenerate_dropped", "invalid"}
+nlohmann::json TriangleCountsToJson(const TriangleCounts& counts);
+
+// The render report: the transfer report's fields (core/transfer/report.h) plus "triangles" (the
+// plan's counts, and per source view), "sources_plan" and "timing_ms" = `timing` in order with
+// "total" last (given or summed).
+nlohmann::json NovelViewReport(const NovelViewPlan& plan, const TimingList& timing);
+
+}  // namespace sv

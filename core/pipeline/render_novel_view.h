@@ -1,0 +1,43 @@
+// The GL end of the per-request chain (paper section 4, stage 6): a NovelViewPlan drawn by the
+// renderer (core/render), debug overlays on request (Fig. 8 uncertainty polygons, Fig. 11 gap and
+// overlap maps, the triangle wireframe, epipolar lines) and the encoded image (core/codec), with
+// the per-stage times that the report and the HTTP Server-Timing header carry.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "core/codec/codec.h"
+#include "core/pipeline/novel_view.h"
+#include "core/render/overlay.h"
+#include "core/render/renderer.h"
+#include "core/render/scene_textures.h"
+
+namespace sv {
+
+struct NovelViewOutputOptions {
+  render::RenderOptions render;
+  render::OverlaySet overlay;
+  codec::EncodeOptions encode;
+  bool encode_image = true;  // false: stop after readback (and overlays).
+};
+
+struct RenderedNovelView {
+  cv::Mat bgra;                     // CV_8UC4 readback, overlays drawn.
+  std::vector<std::uint8_t> bytes;  // Encoded (when requested).
+  TimingList timing_ms;             // "draw", "readback", "overlay" (when drawn), "encode".
+  render::RenderStats stats;
+  // Overlay figures (when the gap overlay ran): pixels painted as gap / overlap, all sources.
+  int gap_pixels = 0;
+  int overlap_pixels = 0;
+};
+
+// Throws what Renderer::Render and EncodeImage throw (InputError for bad options, GlError).
+RenderedNovelView RenderNovelView(render::Renderer& renderer,
+                                  const render::SceneTextures& textures, const NovelViewPlan& plan,
+                                  const NovelViewOutputOptions& options = {});
+
+}  // namespace sv

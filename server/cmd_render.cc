@@ -1,0 +1,183 @@
+// `sparseview render SCENE_DIR --seeds FILE [--sources 0,2] [--size WxH] --out OUT.png|.jpg
+//  [--report REPORT.json] [--overlay triangles,gaps,uncertainty,epipolar] [--gl auto|egl|osmesa]`:
+// the whole chain of core/pipeline on one request (transfer, plan, GL, encode), written
+// atomically. The report holds the transfer report's fields, the plan's triangle counts and the
+// per-stage times (scene load and precomputation included, so a user sees where the time goes).
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <regex>
+
+#include "core/codec/codec.h"
+#include "core/pipeline/novel_view.h"
+#include "core/pipeline/render_novel_view.h"
+#include "core/render/gl_context.h"
+#include "core/scene/scene_io.h"
+#include "core/util/error.h"
+#include "core/util/fs.h"
+#include "server/commands.h"
+
+namespace sv::cli {
+namespace {
+
+struct RenderArgs {
+  std::string scene_dir;
+  std::string seeds;
+  std::string out;
+  std::string report;
+  std::vector<int> sources;
+  std::string size;
+  std::string overlay;
+  std::string gl = "auto";
+  std::string method;
+  std::string composition = "best";
+  int msaa = 4;
+  int quality = codec::kDefaultJpegQuality;
+  std::string background = "0,0,0";
+  bool no_tjunctions = false;
+};
+
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+void ParseSize(const std::string& text, int* w, int* h) {
+  static const std::regex re(R"(^([0-9]{1,5})x([0-9]{1,5})$)");
+  std::smatch m;
+  if (!std::regex_match(text, m, re) || std::stoi(m[1]) < 1 || std::stoi(m[2]) < 1 ||
+      std::stoi(m[1]) > 16384 || std::stoi(m[2]) > 16384)
+    throw InputError("--size: '" + text + "' is not WIDTHxHEIGHT with sides in 1..16384 (e.g. 768x576)");
+  *w = std::stoi(m[1]);
+  *h = std::stoi(m[2]);
+}
+
+void RunRender(const RenderArgs& a) {
+  const auto t0 = Clock::now();
+  // Options first, so that a typo costs nothing.
+  NovelViewOptions nv;
+  if (!a.size.empty()) ParseSize(a.size, &nv.width, &nv.height);
+  if (!a.method.empty()) nv.transfer.method = ParseTransferMethod(a.method, "--method");
+  nv.transfer.sources = a.sources;
+  nv.tjunctions = !a.no_tjunctions;
+  NovelViewOutputOptions out_opt;
+  out_opt.overlay = render::ParseOverlaySet(a.overlay, "--overlay");
+  out_opt.render.composition = render::ParseComposition(a.composition, "--composition");
+  if (a.msaa < 1 || a.msaa > 16) throw InputError("--msaa: " + std::to_string(a.msaa) + " is not in 1..16");
+  out_opt.render.msaa_samples = a.msaa;
+  out_opt.encode.format = codec::ImageFormatFromPath(a.out);
+  if (a.quality < 1 || a.quality > 100)
+    throw InputError("--quality: " + std::to_string(a.quality) + " is not in 1..100");
+  out_opt.encode.jpeg_quality = a.quality;
+  out_opt.encode.background = codec::ParseRgb(a.background, "--background");
+  render::GlContextOptions gl;
+  gl.backend = render::ParseGlBackend(a.gl, "--gl");
+  nlohmann::json body;
+  try {
+    body = nlohmann::json::parse(ReadFile(a.seeds));
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(a.seeds + ": not valid JSON: " + e.what());
+  }
+  if (!a.method.empty()) body.erase("method");  // The command line wins over the document.
+  if (!a.sources.empty()) body.erase("sources");
+
+  const Scene scene = LoadScene(a.scene_dir);
+  const auto t1 = Clock::now();
+  const ScenePrecomputation pre = PrecomputeScene(scene);
+  const auto t2 = Clock::now();
+  const NovelViewPlan plan = PlanNovelView(scene, pre, body, nv, a.seeds);
+  const auto t3 = Clock::now();
+
+  std::shared_ptr<render::GlShareGroup> group;
+  try {
+    group = render::GlShareGroup::Create(gl);
+  } catch (const render::GlUnavailableError& e) {
+    throw InputError(std::string("--gl ") + a.gl + ": no OpenGL context: " + e.what());
+  }
+  const auto textures = render::SceneTextures::Upload(group, scene);
+  auto context = group->CreateContext();
+  render::Renderer renderer(*context);
+  const auto t4 = Clock::now();
+  RenderedNovelView image = RenderNovelView(renderer, *textures, plan, out_opt);
+  const auto t5 = Clock::now();
+  WriteFileAtomic(a.out, std::string_view(reinterpret_cast<const char*>(image.bytes.data()),
+                                          image.bytes.size()));
+  const auto t6 = Clock::now();
+
+  TimingList timing = {{"load", Ms(t0, t1)},
+                       {"precompute", Ms(t1, t2)},
+                       {"gl_setup", Ms(t3, t4)}};
+  timing.insert(timing.end(), plan.timing_ms.begin(), plan.timing_ms.end());
+  timing.insert(timing.end(), image.timing_ms.begin(), image.timing_ms.end());
+  timing.push_back({"write", Ms(t5, t6)});
+  // "total" is the request's own work (what the server does per request), the rest is set-up.
+  double request_ms = 0.0;
+  for (const auto& [k, v] : plan.timing_ms)
+    request_ms += v;
+  for (const auto& [k, v] : image.timing_ms)
+    request_ms += v;
+  timing.push_back({"total", request_ms});
+  if (!a.report.empty()) {
+    nlohmann::json report = NovelViewReport(plan, timing);
+    report["render"] = {{"gl", context->info().platform},
+                        {"gl_renderer", context->info().renderer},
+                        {"composition", render::CompositionName(out_opt.render.composition)},
+                        {"msaa_samples", image.stats.msaa_samples},
+                        {"filter", render::TextureFilterName(image.stats.filter)},
+                        {"triangles_skipped", image.stats.triangles_skipped},
+                        {"format", codec::ImageFormatName(out_opt.encode.format)},
+                        {"bytes", image.bytes.size()}};
+    if (out_opt.overlay.gaps)
+      report["render"]["overlay_gap_pixels"] = image.gap_pixels,
+      report["render"]["overlay_overlap_pixels"] = image.overlap_pixels;
+    WriteFileAtomic(a.report, report.dump(2) + "\n");
+  }
+  const TriangleCounts& c = plan.plan.counts;
+  std::printf(
+      "render: %dx%d from views %s (%s, %s): %d of %d triangles drawn (%d culled back-facing, %d "
+      "T-junctions, %d order cycles broken); request %.1f ms (transfer %.1f, plan %.1f, draw "
+      "%.1f, encode %.1f); wrote %s%s%s\n",
+      plan.plan.width, plan.plan.height, nlohmann::json(plan.transfer.views).dump().c_str(),
+      TransferMethodName(plan.transfer.method), context->info().platform.c_str(), c.drawn, c.total,
+      c.culled_backfacing, c.tjunctions, c.order_cycles_broken, request_ms,
+      plan.timing_ms[0].second, plan.timing_ms[1].second, image.timing_ms[0].second,
+      image.timing_ms.back().second, a.out.c_str(), a.report.empty() ? "" : " and ",
+      a.report.c_str());
+  for (const std::string& w : plan.warnings)
+    std::fprintf(stderr, "sparseview: warning: %s\n", w.c_str());
+}
+
+}  // namespace
+
+void AddRenderCommand(CLI::App& app) {
+  auto args = std::make_shared<RenderArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "render", "render the novel view given by seed points (transfer, plan, GL, encode)");
+  cmd->add_option("scene_dir", args->scene_dir, "scene directory (scene.json)")->required();
+  cmd->add_option("--seeds", args->seeds,
+                  "seeds document {\"width\", \"height\", \"seeds\": [{\"id\", \"x\", \"y\"}]}")
+      ->required();
+  cmd->add_option("--out", args->out, "output image, .png (alpha) or .jpg/.jpeg")->required();
+  cmd->add_option("--report", args->report,
+                  "write the report JSON (transfer fields, triangle counts, timing_ms)");
+  cmd->add_option("--sources", args->sources, "source view indices, e.g. 0,2 (default: automatic)")
+      ->delimiter(',');
+  cmd->add_option("--size", args->size, "output WIDTHxHEIGHT (default: the seeds document's)");
+  cmd->add_option("--overlay", args->overlay,
+                  "debug overlays, comma-separated: triangles, gaps, uncertainty, epipolar");
+  cmd->add_option("--gl", args->gl, "GL backend: auto (EGL, then OSMesa), egl or osmesa")
+      ->capture_default_str();
+  cmd->add_option("--method", args->method, "transfer method: all-seeds (default), paper, epipolar");
+  cmd->add_option("--composition", args->composition,
+                  "how sources combine: best (per sample, default), blend, priority")
+      ->capture_default_str();
+  cmd->add_option("--msaa", args->msaa, "MSAA samples (1 = off)")->capture_default_str();
+  cmd->add_option("--quality", args->quality, "JPEG quality 1..100")->capture_default_str();
+  cmd->add_option("--background", args->background,
+                  "JPEG background for uncovered pixels: r,g,b or #rrggbb")
+      ->capture_default_str();
+  cmd->add_flag("--no-tjunctions", args->no_tjunctions, "skip T-junction recovery (comparisons)");
+  cmd->callback([args] { RunRender(*args); });
+}
+
+}  // namespace sv::cli

@@ -1,0 +1,142 @@
+// `sparseview render` as a user runs it, on both GL backends: a synthetic scene written by
+// `sparseview synth`, one of its seeds documents, PNG and JPEG output of the requested size, the
+// report's contract (transfer fields, triangle counts, timing per stage), overlays; refusals exit
+// 2 with a message naming the option or field, and leave no output file behind.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/synth/synth.h"
+#include "tests/testing/testing.h"
+
+namespace sv {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::RunCli;
+
+class RenderCli : public ::testing::TestWithParam<std::string> {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    const auto r = RunCli({"synth", "--preset", "house-occluded", "--out", Scene().string()});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static fs::path Scene() { return dir_->path() / "scene"; }
+  static fs::path Seeds() { return Scene() / synth::NovelSeedsPath(0); }
+  static fs::path Out(const std::string& name) { return dir_->path() / name; }
+  static testing::TempDir* dir_;
+};
+testing::TempDir* RenderCli::dir_ = nullptr;
+
+nlohmann::json ReadJson(const fs::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+TEST_P(RenderCli, WritesTheImageAndTheReport) {
+  const std::string gl = GetParam();
+  const fs::path png = Out(gl + ".png"), report = Out(gl + ".json");
+  const auto r = RunCli({"render", Scene().string(), "--seeds", Seeds().string(), "--out",
+                         png.string(), "--report", report.string(), "--gl", gl});
+  if (r.exit_code == 2 && r.err.find("no OpenGL context") != std::string::npos)
+    GTEST_SKIP() << gl << " unavailable: " << r.err;
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("triangles drawn"), std::string::npos) << r.out;
+  const nlohmann::json seeds = ReadJson(Seeds());
+  const cv::Mat img = cv::imread(png.string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(img.empty());
+  EXPECT_EQ(img.cols, seeds["width"].get<int>());
+  EXPECT_EQ(img.rows, seeds["height"].get<int>());
+  EXPECT_EQ(img.channels(), 4);  // PNG keeps alpha: uncovered pixels transparent.
+
+  const nlohmann::json rep = ReadJson(report);
+  for (const char* key : {"points", "views_used", "warnings", "method", "triangles", "timing_ms"})
+    EXPECT_TRUE(rep.contains(key)) << key;
+  for (const char* key : {"total", "drawn", "culled_backfacing", "tjunctions", "order_cycles_broken"})
+    EXPECT_TRUE(rep["triangles"].contains(key)) << key;
+  EXPECT_GT(rep["triangles"]["drawn"].get<int>(), 0);
+  for (const char* key : {"transfer", "plan", "draw", "readback", "encode", "total"})
+    EXPECT_TRUE(rep["timing_ms"].contains(key)) << key;
+  EXPECT_EQ(rep["render"]["gl"].get<std::string>().rfind(gl, 0), 0u) << rep["render"];
+  EXPECT_GT(rep["points"].size(), 10u);
+}
+
+TEST_P(RenderCli, JpegOfAnotherSizeWithOverlays) {
+  const std::string gl = GetParam();
+  const fs::path jpg = Out(gl + "_small.jpg");
+  const auto r = RunCli({"render", Scene().string(), "--seeds", Seeds().string(), "--out",
+                         jpg.string(), "--size", "320x240", "--overlay",
+                         "triangles,gaps,uncertainty,epipolar", "--background", "255,255,255",
+                         "--gl", gl});
+  if (r.exit_code == 2 && r.err.find("no OpenGL context") != std::string::npos)
+    GTEST_SKIP() << gl << " unavailable: " << r.err;
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const cv::Mat img = cv::imread(jpg.string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(img.empty());
+  EXPECT_EQ(img.cols, 320);
+  EXPECT_EQ(img.rows, 240);
+  EXPECT_EQ(img.channels(), 3);
+  // The top-left corner is sky, outside every triangle: the background colour.
+  const cv::Vec3b c = img.at<cv::Vec3b>(0, 0);
+  EXPECT_GT(c[0] + c[1] + c[2], 3 * 240);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, RenderCli, ::testing::Values("egl", "osmesa"));
+
+TEST(RenderCliRefusals, BadInputExitsTwoAndWritesNothing) {
+  testing::TempDir dir;
+  const fs::path scene = dir.path() / "scene";
+  ASSERT_EQ(RunCli({"synth", "--preset", "house", "--out", scene.string()}).exit_code, 0);
+  const std::string seeds = (scene / synth::NovelSeedsPath(0)).string();
+  const fs::path out = dir.path() / "out.png";
+  struct Case {
+    std::vector<std::string> extra;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {{"--size", "12x"}, "--size"},
+      {{"--size", "0x10"}, "--size"},
+      {{"--gl", "vulkan"}, "--gl"},
+      {{"--overlay", "triangles,sparkles"}, "sparkles"},
+      {{"--sources", "0,9"}, "9"},
+      {{"--method", "magic"}, "--method"},
+      {{"--quality", "0"}, "--quality"},
+  };
+  for (const Case& c : cases) {
+    std::vector<std::string> args = {"render", scene.string(), "--seeds", seeds, "--out",
+                                     out.string()};
+    args.insert(args.end(), c.extra.begin(), c.extra.end());
+    const auto r = RunCli(args);
+    EXPECT_EQ(r.exit_code, 2) << c.extra[0] << ": " << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << c.extra[0];
+  }
+  // Output format from the extension.
+  auto r = RunCli({"render", scene.string(), "--seeds", seeds, "--out",
+                   (dir.path() / "out.bmp").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(".bmp"), std::string::npos) << r.err;
+  // Seeds that are not JSON, and too few seeds (the geometry refuses).
+  const fs::path bad = dir.path() / "bad.json";
+  std::ofstream(bad) << "{\"width\": 10,";
+  r = RunCli({"render", scene.string(), "--seeds", bad.string(), "--out", out.string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("not valid JSON"), std::string::npos) << r.err;
+  std::ofstream(bad, std::ios::trunc)
+      << R"({"width": 640, "height": 480, "seeds": [{"id": 0, "x": 1, "y": 2}]})";
+  r = RunCli({"render", scene.string(), "--seeds", bad.string(), "--out", out.string()});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("seeds"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace sv
