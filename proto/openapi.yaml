@@ -73,6 +73,17 @@ components:
         type: string
         pattern: "^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"
 paths:
+  /:
+    get:
+      operationId: viewer
+      summary: The browser viewer (one HTML page over this API, no external scripts).
+      responses:
+        '200':
+          description: The page.
+          content:
+            text/html:
+              schema:
+                type: string
   /healthz:
     get:
       operationId: healthz
@@ -234,6 +245,30 @@ paths:
               schema:
                 type: string
                 format: binary
+        '400':
+          $ref: "#/components/responses/Error"
+        '404':
+          $ref: "#/components/responses/Error"
+  /v1/scenes/{name}/views/{i}/seeds:
+    parameters:
+      - $ref: "#/components/parameters/name"
+      - name: i
+        in: path
+        required: true
+        description: 0-based view index.
+        schema:
+          type: integer
+          minimum: 0
+    get:
+      operationId: getViewSeeds
+      summary: A seeds document for rendering view i from the other views (its own points as seeds, "sources" the other views), to compare a render with the real image.
+      responses:
+        '200':
+          description: The seeds document (body of POST .../transfer and .../render).
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Seeds"
         '400':
           $ref: "#/components/responses/Error"
         '404':

@@ -199,6 +199,28 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
   by_id.reserve(r.points.size());
   for (const TransferredPoint& p : r.points)
     if (p.valid) by_id[p.id] = {p.x, true, p.sigma};
+  // A seed is a measurement of its point in the novel view, as good as a corner in any source
+  // image (noise scale: the pairs' residual sigma); the transfer's estimate of the same point is
+  // another. Their inverse-variance mean is the vertex (the same fusion rule as section 5.2).
+  double sigma_seed = 0.0;
+  int pairs_in_use = 0;
+  for (const PairLink& l : r.pairs)
+    if (const PairGeometry* g = pre.geometry.FindPair(l.view_a, l.view_b)) {
+      sigma_seed += g->sigma_px;
+      ++pairs_in_use;
+    }
+  sigma_seed = std::max(options.transfer.min_sigma_px,
+                        pairs_in_use ? sigma_seed / pairs_in_use : options.transfer.min_sigma_px);
+  if (options.fuse_seeds)
+    for (const Seed& seed : doc.seeds) {
+      auto it = by_id.find(seed.id);
+      if (it == by_id.end()) continue;
+      mesh::NovelVertex& v = it->second;
+      const double wt = 1.0 / std::max(1e-12, v.sigma * v.sigma);
+      const double ws = 1.0 / (sigma_seed * sigma_seed);
+      v.x = (wt * v.x + ws * Eigen::Vector2d(seed.x, seed.y)) / (wt + ws);
+      v.sigma = 1.0 / std::sqrt(wt + ws);
+    }
 
   std::vector<mesh::SourceRequest> requests;
   std::vector<std::shared_ptr<const SourceMesh>> meshes;  // Keeps the requests' pointers alive.

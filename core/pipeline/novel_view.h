@@ -97,6 +97,8 @@ struct NovelViewOptions {
   int width = 0;
   int height = 0;
   bool tjunctions = true;  // Recover T-junctions (section 5.3); off for comparisons.
+  // Fuse each seed's given position with the transfer's estimate of it (inverse variance).
+  bool fuse_seeds = true;
   // Source views whose triangles are drawn; empty = every view the transfer used. A subset keeps
   // the transfer's geometry (all views) and changes only the texture sources (comparisons).
   std::vector<int> draw_sources;

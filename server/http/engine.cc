@@ -28,6 +28,9 @@ struct EngineSceneState {
 struct Engine::Impl {
   std::shared_ptr<render::GlShareGroup> group;  // null when no GL context could be created
   std::string gl_error;                         // why, when group is null
+  // A 4x4 texture for each worker's warm-up render (shader compilation and the driver's first-use
+  // costs, about 100 ms on llvmpipe, are paid at start, not by the first client).
+  std::shared_ptr<const render::SceneTextures> warmup_texture;
 };
 
 namespace {
@@ -68,7 +71,10 @@ Engine::Engine(EngineOptions options)
   gl.backend = render::ParseGlBackend(options_.gl, "--gl");
   try {
     impl_->group = render::GlShareGroup::Create(gl);
+    impl_->warmup_texture = render::SceneTextures::Upload(
+        impl_->group, std::vector<cv::Mat>{cv::Mat(4, 4, CV_8UC3, cv::Scalar(128, 128, 128))});
   } catch (const std::exception& e) {
+    impl_->group.reset();
     impl_->gl_error = e.what();
   }
 }
@@ -102,6 +108,17 @@ std::unique_ptr<WorkerState> Engine::CreateWorkerState() const {
   try {
     w->context = impl_->group->CreateContext();
     w->renderer = std::make_unique<render::Renderer>(*w->context);
+    RenderPlan plan;
+    plan.width = plan.height = 16;
+    SourcePlan source;
+    source.view = 0;
+    PlanTriangle t;
+    t.dst = {Eigen::Vector2d(0, 0), Eigen::Vector2d(15, 0), Eigen::Vector2d(0, 15)};
+    t.src = {Eigen::Vector2d(0, 0), Eigen::Vector2d(3, 0), Eigen::Vector2d(0, 3)};
+    t.src_from_dst = Eigen::Vector3d(0.2, 0.2, 1.0).asDiagonal();
+    source.triangles.push_back(t);
+    plan.sources.push_back(source);
+    (void)w->renderer->Render(plan, *impl_->warmup_texture);
   } catch (const std::exception& e) {
     w->renderer.reset();
     w->context.reset();

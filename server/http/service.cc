@@ -1,5 +1,7 @@
 #include "server/http/service.h"
 
+#include "server/http/viewer_page.h"
+
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -128,6 +130,7 @@ TempFile::~TempFile() {
 
 const std::vector<RouteSpec>& Routes() {
   static const std::vector<RouteSpec> routes = {
+      {"GET", "/", "viewer", BodyKind::kNone, false, {200}},
       {"GET", "/healthz", "healthz", BodyKind::kNone, false, {200}},
       {"GET", "/readyz", "readyz", BodyKind::kNone, false, {200, 503}},
       {"GET", "/metrics", "metrics", BodyKind::kNone, false, {200}},
@@ -143,6 +146,12 @@ const std::vector<RouteSpec>& Routes() {
       {"GET",
        "/v1/scenes/{name}/views/{i}/image",
        "getViewImage",
+       BodyKind::kNone,
+       false,
+       {200, 400, 404}},
+      {"GET",
+       "/v1/scenes/{name}/views/{i}/seeds",
+       "getViewSeeds",
        BodyKind::kNone,
        false,
        {200, 400, 404}},
@@ -445,6 +454,13 @@ Response Service::Dispatch(const Request& req, const RouteMatch& m,
                            const std::function<void(Response)>& done, bool* deferred) {
   const std::string id = m.route->operation_id;
   const auto param = [&](const char* k) { return m.params.at(k); };
+  if (id == "viewer") {
+    Response r;
+    r.status = 200;
+    r.body = kViewerPage;
+    r.content_type = "text/html; charset=utf-8";
+    return r;
+  }
   if (id == "healthz")
     return JsonResponse(200, {{"status", "ok"}, {"scenes_loaded", store_.opened()}});
   if (id == "readyz") return Readyz();
@@ -452,7 +468,8 @@ Response Service::Dispatch(const Request& req, const RouteMatch& m,
   if (id == "listScenes") return ListScenes();
   RequireValidName(param("name"));
   if (id == "getScene") return SceneSummary(param("name"));
-  if (id == "getViewImage") return ViewImage(param("name"), param("i"));
+  if (id == "getViewImage") return ViewImage(param("name"), param("i"), false);
+  if (id == "getViewSeeds") return ViewImage(param("name"), param("i"), true);
   if (id == "deleteScene") return DeleteScene(param("name"));
   // Queued: the worker answers through `done`. Until they return, these throw their refusals.
   if (id == "putScene") {
@@ -546,7 +563,8 @@ Response Service::SceneSummary(const std::string& name) const {
   return r;
 }
 
-Response Service::ViewImage(const std::string& name, const std::string& index) const {
+Response Service::ViewImage(const std::string& name, const std::string& index,
+                           bool seeds) const {
   SceneSnapshot v = store_.Find(name);
   if (!v) throw SceneNotFound(name);
   const size_t n = v->meta().views.size();
@@ -562,6 +580,22 @@ Response Service::ViewImage(const std::string& name, const std::string& index) c
                    "i");
   const SceneView& view = v->meta().views[i];
   Response r;
+  if (seeds) {
+    // The view's own points as the seeds of a novel view that IS this view, from the others: a
+    // render to compare with the real image.
+    json list = json::array();
+    for (const ViewPoint& p : view.points)
+      list.push_back({{"id", p.id}, {"x", p.x}, {"y", p.y}});
+    json sources = json::array();
+    for (size_t k = 0; k < n; ++k)
+      if (k != i) sources.push_back(k);
+    r = JsonResponse(200, {{"width", view.width},
+                           {"height", view.height},
+                           {"seeds", std::move(list)},
+                           {"sources", std::move(sources)}});
+    r.scene = name;
+    return r;
+  }
   r.body = ReadFile(v->dir() / view.image);  // `v` keeps the directory alive while we read.
   r.content_type = ImageContentType(view.image);
   r.headers.push_back({"ETag", "\"" + v->version_id() + "-" + std::to_string(i) + "\""});

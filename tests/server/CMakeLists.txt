@@ -13,9 +13,6 @@ sv_add_test(server_http_test
 
 sv_add_test(server_process_test
   SOURCES server_process_test.cc
-  DEPS sv_server_testing
+  DEPS sv_server_testing opencv_imgcodecs
   TIMEOUT 120)
 add_dependencies(server_process_test sparseview)
-if(TARGET sv_synth)
-  target_compile_definitions(server_process_test PRIVATE SV_TEST_HAVE_SYNTH=1)
-endif()

@@ -94,6 +94,9 @@ class ServerProcess {
   HttpResult Get(const std::string& target, const Headers& headers = {}) const {
     return HttpRequest(port_, "GET", target, "", headers);
   }
+  HttpResult Post(const std::string& target, const std::string& json_body) const {
+    return HttpRequest(port_, "POST", target, json_body, {{"Content-Type", "application/json"}});
+  }
 
  private:
   pid_t pid_ = -1;

@@ -162,10 +162,19 @@ TEST(SceneStore, OneServerPerDataDirectory) {
 }
 
 TEST(SceneStore, EvictsLeastRecentlyUsedBeyondTheBudgetAndReloadsLazily) {
-  TempDir data;
-  // Each scene: 2 views of 200x150x3 bytes = 180,000 bytes of pixels. Budget: room for two.
+  // Each scene: 2 views of 200x150 pixels, decoded (180,000 bytes), as GL textures with mipmaps
+  // when GL is present, plus the precomputation. Measured once, then a budget with room for two.
   const TestSceneSpec spec{.views = 2, .width = 200, .height = 150};
-  StoreFixture f(data.path(), 400'000);
+  std::size_t one = 0;
+  {
+    TempDir probe;
+    StoreFixture p(probe.path(), std::size_t(1) << 30);
+    Put(p.store, "a", SceneTar(spec));
+    one = p.store.Stats().memory_bytes;
+  }
+  ASSERT_GT(one, 180'000u);
+  TempDir data;
+  StoreFixture f(data.path(), one * 5 / 2);
   Put(f.store, "a", SceneTar(spec));
   Put(f.store, "b", SceneTar(spec));
   EXPECT_EQ(f.store.Stats().loaded, 2u);

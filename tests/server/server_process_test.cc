@@ -3,6 +3,8 @@
 // tar traversal, restart and kill -9 durability, replacement under concurrent requests, the token,
 // SIGTERM drain, overload, slowloris, body and header limits, EMFILE, and one log line per request.
 #include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
 #include <signal.h>
 
 #include <atomic>
@@ -39,7 +41,7 @@ std::string RouteOf(const std::string& path) {
   std::string out;
   for (const auto& x : segs)
     out += "/" + x;
-  return out;
+  return out.empty() ? "/" : out;
 }
 
 // Every response the tests see is documented: its status is in proto/openapi.yaml for its
@@ -684,13 +686,39 @@ TEST(ServerProcess, DemoSceneOnFirstStartAndDefaultDataDirectory) {
   server.WaitLoaded(60.0);
   EXPECT_TRUE(fs::exists(home / "xdg/sparseview/store.json"));
   const json list = server.Get("/v1/scenes").Json();
-#if SV_TEST_HAVE_SYNTH
   ASSERT_EQ(list["scenes"].size(), 1u) << server.Log();
   EXPECT_EQ(list["scenes"][0]["name"], "demo");
-#else
-  EXPECT_EQ(list["scenes"].size(), 0u);
-  EXPECT_NE(server.Log().find("cannot generate the demo scene"), std::string::npos);
-#endif
+
+  // The URL the run command prints answers with the viewer page.
+  const HttpResult page = server.Get("/");
+  EXPECT_EQ(page.status, 200);
+  EXPECT_EQ(page.Header("content-type").rfind("text/html", 0), 0u);
+  EXPECT_NE(page.body.find("/v1/scenes"), std::string::npos);
+  ExpectDocumented("GET", "/", page);
+
+  // What the viewer does: view 1's own points as seeds, rendered from views 0 and 2, through the
+  // real engine (GL on this machine), as PNG and JPEG.
+  const HttpResult seeds = server.Get("/v1/scenes/demo/views/1/seeds");
+  ASSERT_EQ(seeds.status, 200) << seeds.body;
+  ExpectDocumented("GET", "/v1/scenes/demo/views/1/seeds", seeds);
+  json doc = seeds.Json();
+  EXPECT_EQ(doc["sources"], json::array({0, 2}));
+  EXPECT_GT(doc["seeds"].size(), 20u);
+  EXPECT_EQ(server.Get("/v1/scenes/demo/views/9/seeds").status, 404);
+  for (const std::string format : {"png", "jpeg"}) {
+    doc["format"] = format;
+    const HttpResult r = server.Post("/v1/scenes/demo/render", doc.dump());
+    ASSERT_EQ(r.status, 200) << r.body.substr(0, 300) << server.Log();
+    EXPECT_EQ(r.Header("content-type"), "image/" + format);
+    const cv::Mat img = cv::imdecode(
+        cv::Mat(1, int(r.body.size()), CV_8U, const_cast<char*>(r.body.data())), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(img.empty());
+    EXPECT_EQ(img.cols, doc["width"].get<int>());
+    EXPECT_EQ(img.rows, doc["height"].get<int>());
+    for (const char* stage : {"transfer", "plan", "draw", "readback", "encode", "total"})
+      EXPECT_NE(r.Header("server-timing").find(std::string(stage) + ";dur="), std::string::npos)
+          << stage << ": " << r.Header("server-timing");
+  }
 }
 
 }  // namespace

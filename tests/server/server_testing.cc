@@ -153,7 +153,7 @@ OpenApiDoc ReadOpenApi(const std::filesystem::path& file) {
     if (!in_paths) continue;
     if (indent % 2 != 0) fail("odd indentation under paths");
     if (indent == 2) {
-      if (key.size() < 3 || key[0] != '/' || key.back() != ':') fail("expected a path");
+      if (key.size() < 2 || key[0] != '/' || key.back() != ':') fail("expected a path");
       path = key.substr(0, key.size() - 1);
       method.clear();
     } else if (indent == 4) {
