@@ -1,7 +1,8 @@
 # sparseview render service. Two stages; both reuse the scripts that CI runs.
 #   docker build -t sparseview .
-#   docker run -v $PWD/scenes:/var/lib/sparseview sparseview synth --out /var/lib/sparseview/demo
-#   docker run --gpus all ...                               # NVIDIA EGL through glvnd
+#   docker run -p 8080:8080 -v sparseview-data:/var/lib/sparseview sparseview   # the service
+#   docker run --gpus all -p 8080:8080 sparseview                      # NVIDIA EGL through glvnd
+# Health probes: GET /healthz (liveness), GET /readyz (GL context works, scenes loaded).
 FROM debian:bookworm AS build
 WORKDIR /src
 COPY deploy/install-deps.sh deploy/install-deps.sh
@@ -21,6 +22,6 @@ USER sparseview
 VOLUME /var/lib/sparseview
 EXPOSE 8080
 ENTRYPOINT ["/usr/local/bin/sparseview"]
-# The HTTP service (issue 6) becomes the default command when it lands:
-#   CMD ["serve", "--data", "/var/lib/sparseview", "--host", "0.0.0.0", "--port", "8080"]
-CMD ["--help"]
+# Set SPARSEVIEW_TOKEN to require a bearer token for PUT and DELETE when the port is exposed.
+STOPSIGNAL SIGTERM
+CMD ["serve", "--data", "/var/lib/sparseview", "--host", "0.0.0.0", "--port", "8080"]

@@ -9,6 +9,8 @@
 // The GL backend follows --gl / SPARSEVIEW_GL; the context's renderer string is printed, so a
 // table always names the machine it came from. One process, one render thread (the server's
 // workers each run this same chain).
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
@@ -20,7 +22,6 @@
 #include <random>
 #include <string>
 #include <thread>
-#include <unistd.h>
 #include <vector>
 
 #include "core/pipeline/novel_view.h"
@@ -59,7 +60,8 @@ BenchScene HouseScene() {
   o.path.num_views = 5;
   o.path.span_deg = 60.0;
   const synth::SynthScene s = synth::Synthesize(o);
-  BenchScene b{"house-occluded (synthetic, 5 views)", synth::ToScene(s), synth::SeedsToJson(s.novel[0])};
+  BenchScene b{"house-occluded (synthetic, 5 views)", synth::ToScene(s),
+               synth::SeedsToJson(s.novel[0])};
   return b;
 }
 
@@ -67,8 +69,8 @@ BenchScene HouseScene() {
 std::optional<BenchScene> MertonScene(const std::string& data) {
   const std::filesystem::path dir = std::filesystem::path(data) / "merton_college";
   if (data.empty() || !std::filesystem::exists(dir)) return std::nullopt;
-  const auto tmp = std::filesystem::temp_directory_path() /
-                   ("sv_pipeline_bench_" + std::to_string(::getpid()));
+  const auto tmp =
+      std::filesystem::temp_directory_path() / ("sv_pipeline_bench_" + std::to_string(::getpid()));
   std::filesystem::remove_all(tmp);
   const vgg::ImportedScene imported = vgg::ReadVggDirectory(dir);
   WriteSceneDirAtomic(imported.scene, imported.image_sources, tmp, {});
@@ -89,7 +91,8 @@ std::optional<BenchScene> MertonScene(const std::string& data) {
   nlohmann::json seeds = nlohmann::json::array();
   for (size_t k = 0; k < pts.size() / 2; ++k)
     seeds.push_back({{"id", pts[k].id}, {"x", pts[k].x}, {"y", pts[k].y}});
-  b.seeds = {{"width", target.width}, {"height", target.height}, {"seeds", seeds}, {"sources", {0, 2}}};
+  b.seeds = {
+      {"width", target.width}, {"height", target.height}, {"seeds", seeds}, {"sources", {0, 2}}};
   return b;
 }
 
@@ -142,12 +145,13 @@ int main(int argc, char** argv) {
       for (const auto& v : b.scene.views)
         cpu += v.pixels.total() * v.pixels.elemSize();
       char line[512];
-      std::snprintf(line, sizeof line,
-                    "- %s: decoded images %.1f MB, GL textures %.1f MB (with mipmaps), "
-                    "precomputation %.1f ms at load (pair geometry %.1f, tessellations, order graphs "
-                    "and T-junctions %.1f)",
-                    b.name.c_str(), double(cpu) / 1e6, double(textures->gl_bytes()) / 1e6, pre_ms,
-                    pre.geometry_ms, pre.mesh_ms);
+      std::snprintf(
+          line, sizeof line,
+          "- %s: decoded images %.1f MB, GL textures %.1f MB (with mipmaps), "
+          "precomputation %.1f ms at load (pair geometry %.1f, tessellations, order graphs "
+          "and T-junctions %.1f)",
+          b.name.c_str(), double(cpu) / 1e6, double(textures->gl_bytes()) / 1e6, pre_ms,
+          pre.geometry_ms, pre.mesh_ms);
       memory_lines.push_back(line);
       const NovelViewPlan full = PlanNovelView(b.scene, pre, b.seeds);
       const std::vector<int> used = full.transfer.views;
@@ -183,15 +187,16 @@ int main(int argc, char** argv) {
           std::printf(
               "| %s | %dx%d | %zu | %d | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.1f / %.1f |\n",
               b.name.c_str(), w, h, n, drawn, Median(st["transfer"]), Median(st["plan"]),
-              Median(st["draw"]), Median(st["readback"]), Median(st["png"]),
-              Median(st["encode"]), Median(total), P90(total));
+              Median(st["draw"]), Median(st["readback"]), Median(st["png"]), Median(st["encode"]),
+              Median(total), P90(total));
           std::fflush(stdout);
         }
       }
     }
-    std::printf("\nMedians in ms over %d requests per row (one warm-up dropped). Memory per loaded "
-                "scene:\n",
-                runs);
+    std::printf(
+        "\nMedians in ms over %d requests per row (one warm-up dropped). Memory per loaded "
+        "scene:\n",
+        runs);
     for (const auto& l : memory_lines)
       std::printf("%s\n", l.c_str());
   } catch (const std::exception& e) {

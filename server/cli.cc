@@ -16,6 +16,7 @@ int Run(int argc, char** argv) {
   AddInfoCommand(app);
   AddTransferCommand(app);
   AddRenderCommand(app);
+  AddSeedsCommand(app);
   AddServeCommand(app);
   try {
     app.parse(argc, argv);

@@ -47,7 +47,8 @@ void ParseSize(const std::string& text, int* w, int* h) {
   std::smatch m;
   if (!std::regex_match(text, m, re) || std::stoi(m[1]) < 1 || std::stoi(m[2]) < 1 ||
       std::stoi(m[1]) > 16384 || std::stoi(m[2]) > 16384)
-    throw InputError("--size: '" + text + "' is not WIDTHxHEIGHT with sides in 1..16384 (e.g. 768x576)");
+    throw InputError("--size: '" + text +
+                     "' is not WIDTHxHEIGHT with sides in 1..16384 (e.g. 768x576)");
   *w = std::stoi(m[1]);
   *h = std::stoi(m[2]);
 }
@@ -63,7 +64,8 @@ void RunRender(const RenderArgs& a) {
   NovelViewOutputOptions out_opt;
   out_opt.overlay = render::ParseOverlaySet(a.overlay, "--overlay");
   out_opt.render.composition = render::ParseComposition(a.composition, "--composition");
-  if (a.msaa < 1 || a.msaa > 16) throw InputError("--msaa: " + std::to_string(a.msaa) + " is not in 1..16");
+  if (a.msaa < 1 || a.msaa > 16)
+    throw InputError("--msaa: " + std::to_string(a.msaa) + " is not in 1..16");
   out_opt.render.msaa_samples = a.msaa;
   out_opt.encode.format = codec::ImageFormatFromPath(a.out);
   if (a.quality < 1 || a.quality > 100)
@@ -104,9 +106,7 @@ void RunRender(const RenderArgs& a) {
                                           image.bytes.size()));
   const auto t6 = Clock::now();
 
-  TimingList timing = {{"load", Ms(t0, t1)},
-                       {"precompute", Ms(t1, t2)},
-                       {"gl_setup", Ms(t3, t4)}};
+  TimingList timing = {{"load", Ms(t0, t1)}, {"precompute", Ms(t1, t2)}, {"gl_setup", Ms(t3, t4)}};
   timing.insert(timing.end(), plan.timing_ms.begin(), plan.timing_ms.end());
   timing.insert(timing.end(), image.timing_ms.begin(), image.timing_ms.end());
   timing.push_back({"write", Ms(t5, t6)});
@@ -167,7 +167,8 @@ void AddRenderCommand(CLI::App& app) {
                   "debug overlays, comma-separated: triangles, gaps, uncertainty, epipolar");
   cmd->add_option("--gl", args->gl, "GL backend: auto (EGL, then OSMesa), egl or osmesa")
       ->capture_default_str();
-  cmd->add_option("--method", args->method, "transfer method: all-seeds (default), paper, epipolar");
+  cmd->add_option("--method", args->method,
+                  "transfer method: all-seeds (default), paper, epipolar");
   cmd->add_option("--composition", args->composition,
                   "how sources combine: best (per sample, default), blend, priority")
       ->capture_default_str();

@@ -12,6 +12,7 @@ void AddImportCommand(CLI::App& app);
 void AddSynthCommand(CLI::App& app);
 void AddTransferCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
+void AddSeedsCommand(CLI::App& app);
 void AddServeCommand(CLI::App& app);
 
 // Parses argv, runs the chosen subcommand, returns the process exit code (0 ok, 2 bad input,

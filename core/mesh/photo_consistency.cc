@@ -37,8 +37,8 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
   };
   std::vector<Epi> epi;
   for (const auto& p : partners)
-    epi.push_back({NovelCentreInSrc(p.F_w_from_v), SrcCentreInNovel(p.F_w_from_v),
-                   p.F_w_from_v.transpose()});
+    epi.push_back(
+        {NovelCentreInSrc(p.F_w_from_v), SrcCentreInNovel(p.F_w_from_v), p.F_w_from_v.transpose()});
   std::vector<double> a, b;
   for (size_t t = 0; t < tess.triangles.size(); ++t) {
     const auto& tri = tess.triangles[t];
@@ -47,8 +47,8 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
       xv[k] = tess.vertices[size_t(tri.v[k])].x_in_src;
     const double area = 0.5 * std::abs(Orient2d(xv[0], xv[1], xv[2]));
     // Barycentric grid with about max_samples points strictly inside (0.5 px step at least).
-    const int n = std::clamp(int(std::sqrt(2.0 * std::min<double>(options.max_samples, area))), 2,
-                             64);
+    const int n =
+        std::clamp(int(std::sqrt(2.0 * std::min<double>(options.max_samples, area))), 2, 64);
     double best = -1.0;
     for (size_t p = 0; p < partners.size(); ++p) {
       const auto& part = partners[p];

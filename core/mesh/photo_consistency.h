@@ -13,8 +13,8 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <optional>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "core/mesh/tessellation.h"
@@ -30,9 +30,9 @@ struct ConsistencyPartner {
 };
 
 struct ConsistencyOptions {
-  double tau_grey = 10.0;   // Grey levels: d = tau gives weight exp(-1).
-  int max_samples = 256;    // Per triangle (a barycentric grid).
-  int min_samples = 12;     // Fewer inside both images: the triangle is not scored.
+  double tau_grey = 10.0;      // Grey levels: d = tau gives weight exp(-1).
+  int max_samples = 256;       // Per triangle (a barycentric grid).
+  int min_samples = 12;        // Fewer inside both images: the triangle is not scored.
   double floor_weight = 0.05;  // Weight of a fully inconsistent triangle (still fills gaps).
 };
 

@@ -114,13 +114,12 @@ double TriangleQuality(const PlanTriangle& t, double sigma_px) {
   const Eigen::Vector2d c = (t.dst[0] + t.dst[1] + t.dst[2]) / 3.0;
   const Eigen::Vector3d p = t.src_from_dst * c.homogeneous();
   if (!(std::abs(p.z()) > 0)) return 0.0;
-  const Eigen::Matrix2d J =
-      (t.src_from_dst.topLeftCorner<2, 2>() * p.z() -
-       p.head<2>() * t.src_from_dst.block<1, 2>(2, 0)) /
-      (p.z() * p.z());
+  const Eigen::Matrix2d J = (t.src_from_dst.topLeftCorner<2, 2>() * p.z() -
+                             p.head<2>() * t.src_from_dst.block<1, 2>(2, 0)) /
+                            (p.z() * p.z());
   const Eigen::Vector2d sv = Eigen::JacobiSVD<Eigen::Matrix2d>(J).singularValues();
   if (!(sv(0) > 0) || !std::isfinite(sv(0))) return 0.0;
-  const double anisotropy = sv(1) / sv(0);      // 1: the source sees the shape undistorted
+  const double anisotropy = sv(1) / sv(0);         // 1: the source sees the shape undistorted
   const double resolution = std::min(1.0, sv(1));  // < 1: the source magnifies (less detail)
   return anisotropy * resolution / (1.0 + sigma_px);
 }

@@ -2,10 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <opencv2/imgproc.hpp>
 #include <unordered_map>
 #include <unordered_set>
-
-#include <opencv2/imgproc.hpp>
 
 #include "core/mesh/oriented_epipole.h"
 #include "core/transfer/report.h"
@@ -57,7 +56,8 @@ std::size_t SourceMesh::Bytes() const {
                       (tess.vertex_triangles.size() + tess.vertex_triangle_begin.size() +
                        2 * tess.vertex_neighbours.size() + tess.vertex_neighbour_begin.size()) *
                           sizeof(int) +
-                      tess.vertex_of_point.size() * 32 + graph.pairs.size() * sizeof(mesh::AdjacentPair);
+                      tess.vertex_of_point.size() * 32 +
+                      graph.pairs.size() * sizeof(mesh::AdjacentPair);
   for (const auto& [w, tj] : tjunctions)
     bytes += tj.size() * sizeof(mesh::TJunction);
   return bytes;
@@ -274,9 +274,9 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
       const int w = TJunctionPartner(pre, r, v);
       const auto it = w < 0 ? m.tjunctions.end() : m.tjunctions.find(w);
       if (it != m.tjunctions.end() && !it->second.empty()) {
-        const mesh::TransferFn transfer = [&, v, w](const Eigen::Vector2d& x_s,
-                                                    const Eigen::Vector2d& x_o)
-            -> std::optional<mesh::NovelVertex> {
+        const mesh::TransferFn transfer =
+            [&, v, w](const Eigen::Vector2d& x_s,
+                      const Eigen::Vector2d& x_o) -> std::optional<mesh::NovelVertex> {
           const auto p = TransferCorrespondence(r, pre.geometry, v, x_s, w, x_o);
           if (!p || !p->valid) return std::nullopt;
           return mesh::NovelVertex{p->x, true, p->sigma};
@@ -300,8 +300,8 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
 
 void ScalePlan(RenderPlan* plan, int new_width, int new_height) {
   if (new_width <= 0 || new_height <= 0)
-    throw InputError("output size " + std::to_string(new_width) + "x" +
-                     std::to_string(new_height) + " is not positive");
+    throw InputError("output size " + std::to_string(new_width) + "x" + std::to_string(new_height) +
+                     " is not positive");
   const double sx = double(new_width) / plan->width, sy = double(new_height) / plan->height;
   // new_from_old on homogeneous pixels: x' = (x + 0.5) s - 0.5.
   Eigen::Matrix3d S;

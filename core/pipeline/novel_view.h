@@ -66,8 +66,8 @@ class SourceMeshCache {
   SourceMeshCache(const PrecomputeOptions& options) : options_(options) {}
   // The mesh of `view` for the used source views `views` (must contain view). Throws InputError
   // for a scene whose edges or excluded regions the tessellation refuses.
-  std::shared_ptr<const SourceMesh> Get(const Scene& scene, const SceneGeometry& geometry,
-                                        int view, std::vector<int> views) const;
+  std::shared_ptr<const SourceMesh> Get(const Scene& scene, const SceneGeometry& geometry, int view,
+                                        std::vector<int> views) const;
   std::size_t size() const;
   std::size_t Bytes() const;
 

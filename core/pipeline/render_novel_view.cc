@@ -69,8 +69,8 @@ void DrawOverlays(cv::Mat& bgra, render::Renderer& renderer, const NovelViewPlan
 
 }  // namespace
 
-RenderedNovelView RenderNovelView(render::Renderer& renderer,
-                                  const render::SceneTextures& textures, const NovelViewPlan& plan,
+RenderedNovelView RenderNovelView(render::Renderer& renderer, const render::SceneTextures& textures,
+                                  const NovelViewPlan& plan,
                                   const NovelViewOutputOptions& options) {
   RenderedNovelView out;
   render::RenderResult r = renderer.Render(plan.plan, textures, options.render);

@@ -5,10 +5,9 @@
 #pragma once
 
 #include <cstdint>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "core/codec/codec.h"
 #include "core/pipeline/novel_view.h"
@@ -36,8 +35,8 @@ struct RenderedNovelView {
 };
 
 // Throws what Renderer::Render and EncodeImage throw (InputError for bad options, GlError).
-RenderedNovelView RenderNovelView(render::Renderer& renderer,
-                                  const render::SceneTextures& textures, const NovelViewPlan& plan,
+RenderedNovelView RenderNovelView(render::Renderer& renderer, const render::SceneTextures& textures,
+                                  const NovelViewPlan& plan,
                                   const NovelViewOutputOptions& options = {});
 
 }  // namespace sv

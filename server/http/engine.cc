@@ -6,6 +6,7 @@
 #include "server/http/engine.h"
 
 #include <algorithm>
+#include <bit>
 #include <mutex>
 
 #include "core/codec/codec.h"
@@ -108,16 +109,21 @@ std::unique_ptr<WorkerState> Engine::CreateWorkerState() const {
   try {
     w->context = impl_->group->CreateContext();
     w->renderer = std::make_unique<render::Renderer>(*w->context);
+    // A full-size two-source plan: program compilation, the multisample framebuffers at the
+    // common output size and the composition passes all get their first use here.
     RenderPlan plan;
-    plan.width = plan.height = 16;
-    SourcePlan source;
-    source.view = 0;
-    PlanTriangle t;
-    t.dst = {Eigen::Vector2d(0, 0), Eigen::Vector2d(15, 0), Eigen::Vector2d(0, 15)};
-    t.src = {Eigen::Vector2d(0, 0), Eigen::Vector2d(3, 0), Eigen::Vector2d(0, 3)};
-    t.src_from_dst = Eigen::Vector3d(0.2, 0.2, 1.0).asDiagonal();
-    source.triangles.push_back(t);
-    plan.sources.push_back(source);
+    plan.width = 768;
+    plan.height = 576;
+    for (int k = 0; k < 2; ++k) {
+      SourcePlan source;
+      source.view = 0;
+      PlanTriangle t;
+      t.dst = {Eigen::Vector2d(0, 0), Eigen::Vector2d(767, 0), Eigen::Vector2d(0, 575)};
+      t.src = {Eigen::Vector2d(0, 0), Eigen::Vector2d(3, 0), Eigen::Vector2d(0, 3)};
+      t.src_from_dst = Eigen::Vector3d(3.0 / 767, 3.0 / 575, 1.0).asDiagonal();
+      source.triangles.push_back(t);
+      plan.sources.push_back(source);
+    }
     (void)w->renderer->Render(plan, *impl_->warmup_texture);
   } catch (const std::exception& e) {
     w->renderer.reset();
@@ -131,6 +137,19 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
   auto loaded = std::make_shared<LoadedScene>();
   auto state = std::make_shared<EngineSceneState>();
   state->pre = PrecomputeScene(scene);
+  // Meshes for every set of two or more source views (up to 6 views: 57 sets), so that no
+  // request pays a tessellation; beyond that they are built on first use and cached.
+  const int n = int(scene.views.size());
+  if (n <= 6) {
+    for (unsigned mask = 0; mask < (1u << n); ++mask) {
+      if (std::popcount(mask) < 2 || std::popcount(mask) == n) continue;
+      std::vector<int> views;
+      for (int v = 0; v < n; ++v)
+        if (mask & (1u << v)) views.push_back(v);
+      for (int v : views)
+        state->pre.meshes->Get(scene, state->pre.geometry, v, views);
+    }
+  }
   if (impl_->group) state->textures = render::SceneTextures::Upload(impl_->group, scene);
 
   loaded->memory.cpu_bytes = CpuBytes(scene) + PrecomputationBytes(state->pre);
@@ -183,7 +202,8 @@ RenderOutput Engine::Render(WorkerState& worker, const LoadedScene& scene,
     throw EngineUnavailable("the scene's textures are not on the GPU (no GL context at load)");
   const NovelViewPlan plan = PlanNovelView(scene.scene, scene.engine->pre, seeds);
   NovelViewOutputOptions out;
-  out.encode.format = options.format == "jpeg" ? codec::ImageFormat::kJpeg : codec::ImageFormat::kPng;
+  out.encode.format =
+      options.format == "jpeg" ? codec::ImageFormat::kJpeg : codec::ImageFormat::kPng;
   out.encode.jpeg_quality = options.quality;
   out.encode.background = {std::uint8_t(options.background[0]), std::uint8_t(options.background[1]),
                            std::uint8_t(options.background[2])};

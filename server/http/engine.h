@@ -41,7 +41,7 @@ struct MemoryEstimate {
 // A scene ready to serve: immutable once built, shared by every request that uses it (requests
 // hold a shared_ptr snapshot, so replacing or deleting the scene never pulls it from under them).
 struct LoadedScene {
-  Scene scene;  // Validated by LoadScene, pixels decoded.
+  Scene scene;                                     // Validated by LoadScene, pixels decoded.
   std::shared_ptr<const EngineSceneState> engine;  // Set by Engine::Prepare.
   MemoryEstimate memory;
   // What the engine adds to the scene summary (GET /v1/scenes/{name}): "pairs" with F residuals,

@@ -1,7 +1,5 @@
 #include "server/http/service.h"
 
-#include "server/http/viewer_page.h"
-
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -11,6 +9,7 @@
 #include "core/util/error.h"
 #include "core/util/fs.h"
 #include "server/http/log.h"
+#include "server/http/viewer_page.h"
 
 namespace sv::server {
 namespace fs = std::filesystem;
@@ -563,8 +562,7 @@ Response Service::SceneSummary(const std::string& name) const {
   return r;
 }
 
-Response Service::ViewImage(const std::string& name, const std::string& index,
-                           bool seeds) const {
+Response Service::ViewImage(const std::string& name, const std::string& index, bool seeds) const {
   SceneSnapshot v = store_.Find(name);
   if (!v) throw SceneNotFound(name);
   const size_t n = v->meta().views.size();

@@ -1,7 +1,8 @@
 // The page GET / serves: a minimal browser viewer over API v1 (no build step, no external
 // scripts). It lists the stored scenes, shows a scene's source views, and renders any view from
 // the others through POST /v1/scenes/{name}/render with that view's own points as seeds (GET
-// .../views/{i}/seeds), next to the real image, with the Server-Timing stages and optional overlays.
+// .../views/{i}/seeds), next to the real image, with the Server-Timing stages and optional
+// overlays.
 #pragma once
 
 namespace sv::server {

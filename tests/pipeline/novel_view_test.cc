@@ -2,6 +2,8 @@
 // ground-truth images, on both GL backends: PSNR inside the object mask with noise-free seeds, the
 // curve for seed and point noise of 0.5, 1 and 2 px, multi-source fusion against the best single
 // source on the occlusion scene, and the contract of the plan (counts, scaling, refusals).
+#include "core/pipeline/novel_view.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,7 +11,6 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "core/pipeline/novel_view.h"
 #include "core/pipeline/render_novel_view.h"
 #include "core/synth/reference_warp.h"
 #include "core/synth/synth.h"
@@ -37,10 +38,9 @@ cv::Mat ObjectInterior(const synth::World& world, const synth::RenderResult& tru
   for (int y = 0; y < id.rows; ++y)
     for (int x = 0; x < id.cols; ++x) {
       const int f = id.at<int>(y, x);
-      const bool b = (x > 0 && id.at<int>(y, x - 1) != f) ||
-                     (x + 1 < id.cols && id.at<int>(y, x + 1) != f) ||
-                     (y > 0 && id.at<int>(y - 1, x) != f) ||
-                     (y + 1 < id.rows && id.at<int>(y + 1, x) != f);
+      const bool b =
+          (x > 0 && id.at<int>(y, x - 1) != f) || (x + 1 < id.cols && id.at<int>(y, x + 1) != f) ||
+          (y > 0 && id.at<int>(y - 1, x) != f) || (y + 1 < id.rows && id.at<int>(y + 1, x) != f);
       border.at<uchar>(y, x) = b ? 255 : 0;
     }
   cv::dilate(border, border, cv::Mat::ones(3, 3, CV_8U));
@@ -60,8 +60,8 @@ struct Score {
   double coverage = 0;      // Fraction of the mask covered.
 };
 
-Score ScoreRender(const cv::Mat& bgra, const synth::World& world,
-                  const synth::RenderResult& truth, bool solids_only = true) {
+Score ScoreRender(const cv::Mat& bgra, const synth::World& world, const synth::RenderResult& truth,
+                  bool solids_only = true) {
   const cv::Mat mask = ObjectInterior(world, truth, solids_only);
   std::vector<cv::Mat> ch;
   cv::split(bgra, ch);
@@ -82,7 +82,8 @@ Score ScoreRender(const cv::Mat& bgra, const synth::World& world,
 nlohmann::json SeedsOf(const synth::GroundTruthView& novel) {
   nlohmann::json seeds = nlohmann::json::array();
   for (size_t i = 0; i < novel.points.size(); i += 2)
-    seeds.push_back({{"id", novel.points[i].id}, {"x", novel.points[i].x}, {"y", novel.points[i].y}});
+    seeds.push_back(
+        {{"id", novel.points[i].id}, {"x", novel.points[i].x}, {"y", novel.points[i].y}});
   return {{"width", novel.camera.width}, {"height", novel.camera.height}, {"seeds", seeds}};
 }
 
@@ -195,13 +196,14 @@ TEST_P(PipelineGl, FusionBeatsTheBestSingleSource) {
   const Scene scene = synth::ToScene(synth);
   const ScenePrecomputation pre = PrecomputeScene(scene);
   const size_t k = NovelIndex(synth, "between_0_1");
-  const Score all = ScoreRender(RenderNovel(synth, scene, pre, k), synth.world, synth.novel[k].render);
+  const Score all =
+      ScoreRender(RenderNovel(synth, scene, pre, k), synth.world, synth.novel[k].render);
   double best_single = -1e9;
   for (int v = 0; v < int(scene.views.size()); ++v) {
     NovelViewOptions nv;
     nv.draw_sources = {v};
-    const Score one = ScoreRender(RenderNovel(synth, scene, pre, k, nv), synth.world,
-                                  synth.novel[k].render);
+    const Score one =
+        ScoreRender(RenderNovel(synth, scene, pre, k, nv), synth.world, synth.novel[k].render);
     std::printf("[%s] source %d alone: PSNR %.2f dB (uncovered black), coverage %.4f\n",
                 render::GlBackendName(GetParam()), v, one.psnr_all, one.coverage);
     best_single = std::max(best_single, one.psnr_all);

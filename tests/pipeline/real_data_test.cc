@@ -2,16 +2,16 @@
 // half of the points seen in all three views as seeds, compared with the real photo of view 1:
 // grey-level PSNR inside the convex hull of the shared points in view 1, against the baselines of
 // ../shared/data/README.md (unwarped photo, one global homography; the piecewise-affine oracle on
-// TRUE corners is computed and printed on the same hull), and the render must cover >= 95% of it. Through the user's path:
-// `sparseview import vgg`, then the scene loader, then the pipeline. Skipped when the data are
-// absent.
+// TRUE corners is computed and printed on the same hull), and the render must cover >= 95% of it.
+// Through the user's path: `sparseview import vgg`, then the scene loader, then the pipeline.
+// Skipped when the data are absent.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <map>
 #include <random>
 
 #include "core/pipeline/novel_view.h"
@@ -73,7 +73,8 @@ TEST(MertonRender, View1FromViews0And2BeatsTheSingleSourceOracle) {
   SV_REQUIRE_REAL_DATA(dir, "merton_college");
   testing::TempDir tmp;
   const auto scene_dir = tmp.path() / "merton";
-  const auto imported = testing::RunCli({"import", "vgg", dir.string(), "--out", scene_dir.string()});
+  const auto imported =
+      testing::RunCli({"import", "vgg", dir.string(), "--out", scene_dir.string()});
   ASSERT_EQ(imported.exit_code, 0) << imported.err;
   const Scene scene = LoadScene(scene_dir);
   ASSERT_EQ(scene.views.size(), 3u);

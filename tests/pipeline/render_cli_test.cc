@@ -60,7 +60,8 @@ TEST_P(RenderCli, WritesTheImageAndTheReport) {
   const nlohmann::json rep = ReadJson(report);
   for (const char* key : {"points", "views_used", "warnings", "method", "triangles", "timing_ms"})
     EXPECT_TRUE(rep.contains(key)) << key;
-  for (const char* key : {"total", "drawn", "culled_backfacing", "tjunctions", "order_cycles_broken"})
+  for (const char* key :
+       {"total", "drawn", "culled_backfacing", "tjunctions", "order_cycles_broken"})
     EXPECT_TRUE(rep["triangles"].contains(key)) << key;
   EXPECT_GT(rep["triangles"]["drawn"].get<int>(), 0);
   for (const char* key : {"transfer", "plan", "draw", "readback", "encode", "total"})
@@ -72,10 +73,10 @@ TEST_P(RenderCli, WritesTheImageAndTheReport) {
 TEST_P(RenderCli, JpegOfAnotherSizeWithOverlays) {
   const std::string gl = GetParam();
   const fs::path jpg = Out(gl + "_small.jpg");
-  const auto r = RunCli({"render", Scene().string(), "--seeds", Seeds().string(), "--out",
-                         jpg.string(), "--size", "320x240", "--overlay",
-                         "triangles,gaps,uncertainty,epipolar", "--background", "255,255,255",
-                         "--gl", gl});
+  const auto r =
+      RunCli({"render", Scene().string(), "--seeds", Seeds().string(), "--out", jpg.string(),
+              "--size", "320x240", "--overlay", "triangles,gaps,uncertainty,epipolar",
+              "--background", "255,255,255", "--gl", gl});
   if (r.exit_code == 2 && r.err.find("no OpenGL context") != std::string::npos)
     GTEST_SKIP() << gl << " unavailable: " << r.err;
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -102,17 +103,14 @@ TEST(RenderCliRefusals, BadInputExitsTwoAndWritesNothing) {
     std::string message;
   };
   const std::vector<Case> cases = {
-      {{"--size", "12x"}, "--size"},
-      {{"--size", "0x10"}, "--size"},
-      {{"--gl", "vulkan"}, "--gl"},
-      {{"--overlay", "triangles,sparkles"}, "sparkles"},
-      {{"--sources", "0,9"}, "9"},
-      {{"--method", "magic"}, "--method"},
+      {{"--size", "12x"}, "--size"},     {{"--size", "0x10"}, "--size"},
+      {{"--gl", "vulkan"}, "--gl"},      {{"--overlay", "triangles,sparkles"}, "sparkles"},
+      {{"--sources", "0,9"}, "9"},       {{"--method", "magic"}, "--method"},
       {{"--quality", "0"}, "--quality"},
   };
   for (const Case& c : cases) {
-    std::vector<std::string> args = {"render", scene.string(), "--seeds", seeds, "--out",
-                                     out.string()};
+    std::vector<std::string> args = {"render", scene.string(), "--seeds",
+                                     seeds,    "--out",        out.string()};
     args.insert(args.end(), c.extra.begin(), c.extra.end());
     const auto r = RunCli(args);
     EXPECT_EQ(r.exit_code, 2) << c.extra[0] << ": " << r.err;
@@ -120,8 +118,8 @@ TEST(RenderCliRefusals, BadInputExitsTwoAndWritesNothing) {
     EXPECT_FALSE(fs::exists(out)) << c.extra[0];
   }
   // Output format from the extension.
-  auto r = RunCli({"render", scene.string(), "--seeds", seeds, "--out",
-                   (dir.path() / "out.bmp").string()});
+  auto r = RunCli(
+      {"render", scene.string(), "--seeds", seeds, "--out", (dir.path() / "out.bmp").string()});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find(".bmp"), std::string::npos) << r.err;
   // Seeds that are not JSON, and too few seeds (the geometry refuses).

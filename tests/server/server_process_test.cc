@@ -3,14 +3,13 @@
 // tar traversal, restart and kill -9 durability, replacement under concurrent requests, the token,
 // SIGTERM drain, overload, slowloris, body and header limits, EMFILE, and one log line per request.
 #include <gtest/gtest.h>
-
-#include <opencv2/imgcodecs.hpp>
 #include <signal.h>
 
 #include <atomic>
 #include <chrono>
 #include <fstream>
 #include <future>
+#include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <thread>
 
@@ -710,8 +709,9 @@ TEST(ServerProcess, DemoSceneOnFirstStartAndDefaultDataDirectory) {
     const HttpResult r = server.Post("/v1/scenes/demo/render", doc.dump());
     ASSERT_EQ(r.status, 200) << r.body.substr(0, 300) << server.Log();
     EXPECT_EQ(r.Header("content-type"), "image/" + format);
-    const cv::Mat img = cv::imdecode(
-        cv::Mat(1, int(r.body.size()), CV_8U, const_cast<char*>(r.body.data())), cv::IMREAD_UNCHANGED);
+    const cv::Mat img =
+        cv::imdecode(cv::Mat(1, int(r.body.size()), CV_8U, const_cast<char*>(r.body.data())),
+                     cv::IMREAD_UNCHANGED);
     ASSERT_FALSE(img.empty());
     EXPECT_EQ(img.cols, doc["width"].get<int>());
     EXPECT_EQ(img.rows, doc["height"].get<int>());
