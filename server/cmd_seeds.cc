@@ -63,10 +63,8 @@ void RunSeeds(const SeedsArgs& a) {
   nlohmann::json seeds = nlohmann::json::array();
   for (const ViewPoint& p : shared)
     seeds.push_back({{"id", p.id}, {"x", p.x}, {"y", p.y}});
-  const nlohmann::json doc = {{"width", target.width},
-                              {"height", target.height},
-                              {"seeds", seeds},
-                              {"sources", sources}};
+  const nlohmann::json doc = {
+      {"width", target.width}, {"height", target.height}, {"seeds", seeds}, {"sources", sources}};
   WriteFileAtomic(a.out, doc.dump(1) + "\n");
   std::printf("seeds: view %d from views %s: %zu seeds written to %s\n", a.view,
               nlohmann::json(sources).dump().c_str(), shared.size(), a.out.c_str());

@@ -24,6 +24,7 @@ struct SynthArgs {
   std::string size = "768x576";
   double focal = synth::kDefaultFocalPx;
   bool vgg = false;
+  bool tjunctions = false;
 };
 
 // "WxH" -> width, height; InputError otherwise.
@@ -49,6 +50,12 @@ void RunSynth(const SynthArgs& a) {
   o.path.focal_px = a.focal;
   o.view.noise_sigma_px = a.noise;
   o.view.seed = a.seed;
+  o.mark_tjunctions = a.tjunctions;
+  if (a.tjunctions && a.vgg)
+    throw InputError(
+        "--tjunctions: the VGG layout has no place for T-junction marks; use one of "
+        "--tjunctions or --vgg",
+        "tjunctions");
   const std::filesystem::path out(a.out);
   if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
     throw InputError("--out: " + out.string() + " exists and is not a directory", "out");
@@ -89,6 +96,13 @@ void RunSynth(const SynthArgs& a) {
     return;
   }
   synth::WriteSynthScene(s, out);
+  if (a.tjunctions) {
+    Scene marked = synth::ToScene(s);
+    std::printf("  T-junctions marked per view:");
+    for (size_t i = 0; i < marked.views.size(); ++i)
+      std::printf(" %zu", marked.views[i].points.size() - s.views[i].points.size());
+    std::printf("\n");
+  }
   std::printf("  %zu novel views with ground truth:", s.novel.size());
   for (const synth::GroundTruthView& v : s.novel)
     std::printf(" %s (%zu seeds)", v.name.c_str(), v.points.size());
@@ -116,6 +130,9 @@ void AddSynthCommand(CLI::App& app) {
   cmd->add_option("--seed", args->seed, "Seed of the point noise")->capture_default_str();
   cmd->add_option("--size", args->size, "Image size WIDTHxHEIGHT")->capture_default_str();
   cmd->add_option("--focal", args->focal, "Focal length in pixels")->capture_default_str();
+  cmd->add_flag("--tjunctions", args->tjunctions,
+                "Mark T-junctions where an edge disappears behind another (as the paper's operator "
+                "does), so that renders do not stretch occluders over the surface behind them");
   cmd->add_flag("--vgg", args->vgg,
                 "Write the Oxford VGG multi-view layout (images/, 2D/, 3D/) instead of a scene");
   cmd->callback([args] { RunSynth(*args); });

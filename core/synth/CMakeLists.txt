@@ -2,6 +2,6 @@
 # CPU rendering, visible points and edges, novel views, ground-truth files, VGG fixtures).
 sv_add_library(sv_synth
   SOURCES texture.cc world.cc cameras.cc raster.cc visibility.cc synth.cc vgg_fixture.cc
-          reference_warp.cc
+          reference_warp.cc tjunctions.cc
   DEPS sv_scene sv_util Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
        nlohmann_json::nlohmann_json)

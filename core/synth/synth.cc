@@ -7,6 +7,7 @@
 
 #include "core/scene/scene_io.h"
 #include "core/synth/random.h"
+#include "core/synth/tjunctions.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
 
@@ -253,6 +254,7 @@ Scene ToScene(const SynthScene& synth) {
     v.pixels = gv.render.image;
     scene.views.push_back(std::move(v));
   }
+  if (synth.options.mark_tjunctions) MarkTJunctions(synth, &scene);
   return scene;
 }
 

@@ -64,6 +64,8 @@ struct SynthOptions {
   bool default_novel_views = true;  // Add DefaultNovelCameras(source cameras).
   std::vector<NamedCamera> novel;   // Further novel cameras.
   bool render = true;               // false: points and edges only (no images; not writable).
+  // ToScene (and so WriteSynthScene) adds T-junction marks (tjunctions.h), as an operator would.
+  bool mark_tjunctions = false;
 };
 
 struct SynthScene {

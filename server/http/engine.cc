@@ -225,6 +225,7 @@ RenderOutput Engine::Render(WorkerState& worker, const LoadedScene& scene,
 bool Engine::WriteDemoScene(const std::filesystem::path& dir) {
   synth::SynthOptions options;
   options.preset = synth::Preset::kHouseOccluded;
+  options.mark_tjunctions = true;
   synth::WriteSynthScene(synth::Synthesize(options), dir);
   return true;
 }

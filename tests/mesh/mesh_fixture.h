@@ -12,11 +12,11 @@
 #include "core/mesh/plan_builder.h"
 #include "core/mesh/tjunction.h"
 #include "core/synth/synth.h"
+#include "core/synth/tjunctions.h"
 
 namespace sv::mesh::testing {
 
-// First id of T-junction points: kTJunctionIdBase + 2 * world edge index + (hidden end is a).
-inline constexpr PointId kTJunctionIdBase = 1'000'000;
+using synth::kTJunctionIdBase;
 
 // Adds, to every source view of `synth`, a point where each partially hidden world edge
 // disappears behind an occluding edge (the T-junction), the visible part of the edge as an edge

@@ -138,3 +138,52 @@ TEST(RenderCliRefusals, BadInputExitsTwoAndWritesNothing) {
 
 }  // namespace
 }  // namespace sv
+
+namespace sv {
+namespace {
+
+// `sparseview seeds` makes a source view the novel view; rendering it from the other views and
+// the real image can then be compared. `synth --tjunctions` marks junctions the render uses.
+TEST(SeedsCli, WritesTheDocumentAndRefusesBadOptions) {
+  testing::TempDir dir;
+  const fs::path scene = dir.path() / "scene";
+  const auto s =
+      RunCli({"synth", "--preset", "house-occluded", "--tjunctions", "--out", scene.string()});
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  EXPECT_NE(s.out.find("T-junctions marked per view"), std::string::npos) << s.out;
+  const fs::path seeds = dir.path() / "v1.json";
+  auto r = RunCli(
+      {"seeds", scene.string(), "--view", "1", "--fraction", "0.5", "--out", seeds.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json doc = ReadJson(seeds);
+  EXPECT_EQ(doc["sources"], nlohmann::json::array({0, 2}));
+  EXPECT_EQ(doc["width"], 768);
+  EXPECT_GT(doc["seeds"].size(), 10u);
+  // The render of view 1 from views 0 and 2 goes through (T-junctions detected on the way).
+  const fs::path report = dir.path() / "v1_report.json";
+  r = RunCli({"render", scene.string(), "--seeds", seeds.string(), "--out",
+              (dir.path() / "v1.png").string(), "--report", report.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadJson(report)["views_used"], nlohmann::json::array({0, 2}));
+
+  const std::vector<std::pair<std::vector<std::string>, std::string>> bad = {
+      {{"--view", "9"}, "--view 9"},
+      {{"--view", "1", "--fraction", "0"}, "--fraction"},
+      {{"--view", "1", "--sources", "1"}, "--sources"},
+  };
+  for (const auto& [extra, message] : bad) {
+    std::vector<std::string> args = {"seeds", scene.string(), "--out",
+                                     (dir.path() / "bad.json").string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    r = RunCli(args);
+    EXPECT_EQ(r.exit_code, 2) << message;
+    EXPECT_NE(r.err.find(message), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir.path() / "bad.json"));
+  }
+  r = RunCli({"synth", "--tjunctions", "--vgg", "--out", (dir.path() / "vgg").string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--tjunctions"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace sv

@@ -125,7 +125,7 @@ TEST(Transfer, EpipoleInsideTheImage) {
   ASSERT_TRUE(e);
   EXPECT_TRUE(e->x() > 0 && e->x() < 1023 && e->y() > 0 && e->y() < 767) << e->transpose();
   for (TransferMethod m : kAll)
-    ExpectExact(in, m, 1e-5);  // points near the FOE amplify rounding
+    ExpectExact(in, m);
 }
 
 TEST(Transfer, NovelCentreOnTheLineThroughTheSourceCentres) {
@@ -172,7 +172,7 @@ TEST(Transfer, NearPlanarScene) {
     const Instance in =
         MakeInstance(X, {ArcCam(-0.35), ArcCam(0.35)}, ArcCam(0.1, 35), 0.0, 40, rng);
     ASSERT_FALSE(in.geometry.FindPair(0, 1)->degenerate);
-    ExpectExact(in, TransferMethod::kAllSeeds, 1e-5);
+    ExpectExact(in, TransferMethod::kAllSeeds);
   }
   // Relief below the noise: the pair is degenerate and a homography is the whole model; the error
   // is bounded by the parallax the model ignores plus the noise.
@@ -250,7 +250,7 @@ TEST(Transfer, NearDegenerateBasisCandidatesAreRejected) {
       off += id >= 90;
     EXPECT_GE(off, 1) << "a basis of coplanar seeds was accepted";
   }
-  EXPECT_LT(MaxError(in, r), 1e-5);
+  EXPECT_LT(MaxError(in, r), kExactPx);
 }
 
 TEST(Transfer, PointsNearAnEpipoleGetHonestSigma) {
