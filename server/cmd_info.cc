@@ -1,9 +1,15 @@
-// `sparseview info SCENE_DIR`: load and validate a scene, print its summary.
+// `sparseview info SCENE_DIR [--residuals [N]] [--json]`: load and validate a scene, print its
+// summary; with --residuals also the pairwise epipolar geometry computed at load (paper section 4,
+// stage 1: "the average distance of each point to its correspondent epipolar line is displayed"):
+// per pair the fit, its RMS and noise estimate, whether a homography explains it as well
+// (degenerate), and the N points farthest from their epipolar lines, for the operator to check.
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <map>
 
 #include "core/scene/scene_io.h"
+#include "core/transfer/scene_geometry.h"
 #include "server/commands.h"
 
 namespace sv::cli {
@@ -12,7 +18,63 @@ namespace {
 struct InfoArgs {
   std::string scene_dir;
   bool json = false;
+  int residuals = -1;  // -1: not asked; else how many worst points per pair.
 };
+
+nlohmann::json Residuals(const Scene& scene, int worst) {
+  const SceneGeometry g = ComputeSceneGeometry(scene);
+  nlohmann::json pairs = nlohmann::json::array();
+  for (const PairGeometry& p : g.pairs) {
+    nlohmann::json e = {{"views", {p.view_a, p.view_b}},
+                        {"shared_points", p.points.size()},
+                        {"has_fundamental", p.has_fundamental}};
+    if (p.has_fundamental) {
+      e["inliers"] = p.num_inliers;
+      e["rms_epipolar_px"] = p.rms_epipolar_px;
+      e["sigma_px"] = p.sigma_px;
+      e["robust"] = p.robust_used;
+      e["degenerate"] = p.degenerate;
+      std::vector<const PairPoint*> order;
+      for (const PairPoint& q : p.points)
+        order.push_back(&q);
+      std::sort(order.begin(), order.end(), [](const PairPoint* x, const PairPoint* y) {
+        return x->residual.Max() > y->residual.Max();
+      });
+      nlohmann::json w = nlohmann::json::array();
+      for (size_t k = 0; k < order.size() && int(k) < worst; ++k)
+        w.push_back({{"id", order[k]->id},
+                     {"in_a_px", order[k]->residual.in_a},
+                     {"in_b_px", order[k]->residual.in_b},
+                     {"inlier", order[k]->inlier}});
+      e["worst_points"] = std::move(w);
+    }
+    pairs.push_back(std::move(e));
+  }
+  return {{"pairs", pairs}, {"warnings", g.warnings}, {"compute_ms", g.compute_ms}};
+}
+
+void PrintResiduals(const nlohmann::json& r) {
+  std::printf("  epipolar geometry (%.1f ms):\n", r["compute_ms"].get<double>());
+  for (const auto& p : r["pairs"]) {
+    std::printf("    %d-%d: %d shared", p["views"][0].get<int>(), p["views"][1].get<int>(),
+                p["shared_points"].get<int>());
+    if (!p["has_fundamental"].get<bool>()) {
+      std::printf(", no fundamental matrix (fewer than 8 shared points or the fit failed)\n");
+      continue;
+    }
+    std::printf(", %d inliers, RMS distance to the epipolar lines %.3f px, noise %.3f px%s%s\n",
+                p["inliers"].get<int>(), p["rms_epipolar_px"].get<double>(),
+                p["sigma_px"].get<double>(), p["robust"].get<bool>() ? ", outliers removed" : "",
+                p["degenerate"].get<bool>() ? ", DEGENERATE (a homography explains it)" : "");
+    for (const auto& w : p["worst_points"])
+      std::printf("        point %6lld: %8.3f px in view %d, %8.3f px in view %d%s\n",
+                  w["id"].get<long long>(), w["in_a_px"].get<double>(), p["views"][0].get<int>(),
+                  w["in_b_px"].get<double>(), p["views"][1].get<int>(),
+                  w["inlier"].get<bool>() ? "" : "  (outlier)");
+  }
+  for (const auto& w : r["warnings"])
+    std::printf("  warning: %s\n", w.get<std::string>().c_str());
+}
 
 nlohmann::json Summary(const Scene& scene) {
   nlohmann::json s;
@@ -71,13 +133,23 @@ void AddInfoCommand(CLI::App& app) {
       app.add_subcommand("info", "Load and validate a scene directory, print a summary");
   cmd->add_option("SCENE_DIR", args->scene_dir, "Scene directory (holding scene.json)")->required();
   cmd->add_flag("--json", args->json, "Print the summary as JSON");
-  cmd->callback([args] {
-    const Scene scene = LoadScene(args->scene_dir);
-    const nlohmann::json s = Summary(scene);
-    if (args->json)
+  cmd->add_option("--residuals", args->residuals,
+                  "Also compute the pairwise epipolar geometry and list the N points farthest "
+                  "from their epipolar lines per pair")
+      ->expected(0, 1)
+      ->default_str("10")
+      ->check(CLI::Range(0, 100000));
+  cmd->callback([args, cmd] {
+    const Scene scene = LoadScene(args->scene_dir);  // Images decoded: validated completely.
+    nlohmann::json s = Summary(scene);
+    const bool residuals = cmd->count("--residuals") > 0;
+    if (residuals) s["epipolar"] = Residuals(scene, args->residuals < 0 ? 10 : args->residuals);
+    if (args->json) {
       std::cout << s.dump(2) << "\n";
-    else
+    } else {
       PrintText(s);
+      if (residuals) PrintResiduals(s["epipolar"]);
+    }
   });
 }
 

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "core/util/error.h"
+#include "core/util/fs.h"
 #include "tests/testing/testing.h"
 #include "tests/transfer/fixture.h"
 
@@ -232,6 +233,42 @@ TEST_F(Refusal, NoValidBasis) {
   const std::string m = Message<GeometryError>([&] { Transfer(in.scene, in.geometry, d, paper); });
   EXPECT_THAT(m, ::testing::AnyOf(HasSubstr("no valid projection basis"),
                                   HasSubstr("do not determine the fundamental")));
+}
+
+}  // namespace
+}  // namespace sv
+
+namespace sv {
+namespace {
+
+// `sparseview info --residuals`: the operator aid of section 4, stage 1, on a synthetic scene
+// with one corrupted correspondence, which must top its pairs' lists as an outlier.
+TEST(InfoResiduals, ListsTheWorstPointsPerPair) {
+  testing::TempDir dir;
+  const auto scene = dir.path() / "s";
+  ASSERT_EQ(testing::RunCli({"synth", "--preset", "house", "--out", scene.string()}).exit_code, 0);
+  // Move point 5 of view 0 by 25 px across the (nearly horizontal) epipolar lines of the arc.
+  nlohmann::json doc = nlohmann::json::parse(ReadFile(scene / "scene.json"));
+  auto& p = doc["views"][0]["points"][5];
+  const long long moved = p["id"].get<long long>();
+  p["y"] = p["y"].get<double>() + 25.0;
+  WriteFileAtomic(scene / "scene.json", doc.dump());
+  const auto r = testing::RunCli({"info", scene.string(), "--residuals", "2", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  int pairs_with_it = 0;
+  for (const auto& pair : j["epipolar"]["pairs"]) {
+    ASSERT_TRUE(pair["has_fundamental"].get<bool>());
+    EXPECT_LE(pair["worst_points"].size(), 2u);
+    if (pair["views"][0] != 0) continue;
+    ++pairs_with_it;
+    EXPECT_EQ(pair["worst_points"][0]["id"].get<long long>(), moved) << pair.dump();
+    EXPECT_FALSE(pair["worst_points"][0]["inlier"].get<bool>());
+    EXPECT_GT(pair["worst_points"][0]["in_a_px"].get<double>(), 5.0);
+  }
+  EXPECT_EQ(pairs_with_it, 2);
+  const auto text = testing::RunCli({"info", scene.string(), "--residuals"});
+  EXPECT_NE(text.out.find("RMS distance to the epipolar lines"), std::string::npos) << text.out;
 }
 
 }  // namespace
