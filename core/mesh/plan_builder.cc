@@ -199,6 +199,7 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
     pt.source_triangle = t;
     pt.quality = float(TriangleQuality(pt, (c[0].sigma + c[1].sigma + c[2].sigma) / 3.0));
     if (request.triangle_weight) pt.quality *= (*request.triangle_weight)[size_t(t)];
+    pt.quality *= request.source_weight;
     plan.triangles.push_back(pt);
     ++counts->drawn;
   }

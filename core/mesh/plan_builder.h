@@ -57,6 +57,7 @@ struct SourceRequest {
   // Optional per-triangle factor of the quality (photo_consistency.h), index-aligned with
   // tess->triangles.
   const std::vector<float>* triangle_weight = nullptr;
+  float source_weight = 1.0f;  // Factor of every triangle's quality (the pipeline's source prior).
 };
 
 // Novel positions per tessellation vertex from positions by id (missing ids stay invalid).

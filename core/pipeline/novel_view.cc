@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <unordered_map>
 #include <unordered_set>
@@ -224,6 +225,7 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
 
   std::vector<mesh::SourceRequest> requests;
   std::vector<std::shared_ptr<const SourceMesh>> meshes;  // Keeps the requests' pointers alive.
+  std::vector<double> parallax;  // Per request, px (-1: unknown).
   for (const int v : options.draw_sources)
     if (r.Source(v) == nullptr)
       throw InputError("draw source " + std::to_string(v) +
@@ -263,6 +265,30 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
       continue;
     }
     req.epipoles = *oriented;
+    // Parallax of this source against the novel view: the RMS residual of the one homography
+    // that best maps its seeds onto theirs. A source nearer the novel viewpoint has less of it
+    // (for a pure rotation, none), and fewer visibility changes and view-dependent effects.
+    if (xs.size() >= 4) {
+      std::vector<cv::Point2d> a, b;
+      for (size_t i = 0; i < xs.size(); ++i) {
+        a.emplace_back(xs[i].x(), xs[i].y());
+        b.emplace_back(xn[i].x(), xn[i].y());
+      }
+      const cv::Mat H = cv::findHomography(a, b, 0);
+      if (!H.empty()) {
+        double sum = 0;
+        for (size_t i = 0; i < a.size(); ++i) {
+          const cv::Mat p = H * (cv::Mat_<double>(3, 1) << a[i].x, a[i].y, 1.0);
+          const double w = p.at<double>(2);
+          sum += std::pow(p.at<double>(0) / w - b[i].x, 2) + std::pow(p.at<double>(1) / w - b[i].y, 2);
+        }
+        parallax.push_back(std::sqrt(sum / double(a.size())));
+      } else {
+        parallax.push_back(-1.0);
+      }
+    } else {
+      parallax.push_back(-1.0);
+    }
     if (oriented->support < 0.9)
       out.warnings.push_back(
           "view " + std::to_string(v) + ": only " +
@@ -289,6 +315,21 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
     out.epipoles.push_back(req.epipoles);
     requests.push_back(std::move(req));
   }
+  // Source prior: quality scales with (least parallax + e) / (this source's parallax + e), so the
+  // nearest source wins ties and a farther one still wins where its triangles are consistent and
+  // the nearer one's are not (photo_consistency.h); e (3 noise sigmas, at least 1 px) keeps
+  // sources equal when every parallax is at the noise level (a planar scene, a pure rotation).
+  if (options.source_prior) {
+    double least = -1.0;
+    for (double p : parallax)
+      if (p >= 0 && (least < 0 || p < least)) least = p;
+    const double e = std::max(1.0, 3.0 * sigma_seed);
+    for (size_t k = 0; k < requests.size(); ++k)
+      if (least >= 0 && parallax[k] >= 0)
+        requests[k].source_weight = float((least + e) / (parallax[k] + e));
+  }
+  for (size_t k = 0; k < requests.size(); ++k)
+    out.source_weight.push_back(requests[k].source_weight), out.parallax_px.push_back(parallax[k]);
   out.plan = mesh::BuildRenderPlan(doc.width, doc.height, requests);
   const int width = options.width > 0 ? options.width : doc.width;
   const int height = options.height > 0 ? options.height : doc.height;
@@ -343,6 +384,10 @@ nlohmann::json NovelViewReport(const NovelViewPlan& plan, const TimingList& timi
                                   o.novel_centre_in_src.z()};
       e["novel_in_front_of_src"] = o.novel_in_front_of_src;
       e["orientation_support"] = o.support;
+    }
+    if (k < plan.source_weight.size()) {
+      e["parallax_px"] = plan.parallax_px[k];
+      e["source_weight"] = plan.source_weight[k];
     }
     per_source.push_back(std::move(e));
   }

@@ -99,6 +99,8 @@ struct NovelViewOptions {
   bool tjunctions = true;  // Recover T-junctions (section 5.3); off for comparisons.
   // Fuse each seed's given position with the transfer's estimate of it (inverse variance).
   bool fuse_seeds = true;
+  // Scale each source's triangle qualities by its parallax against the novel view (nearest 1).
+  bool source_prior = true;
   // Source views whose triangles are drawn; empty = every view the transfer used. A subset keeps
   // the transfer's geometry (all views) and changes only the texture sources (comparisons).
   std::vector<int> draw_sources;
@@ -109,6 +111,8 @@ struct NovelViewPlan {
   RenderPlan plan;
   // Per used source view (plan.sources order): orientation of the epipoles from the data.
   std::vector<mesh::OrientedEpipoles> epipoles;
+  std::vector<float> source_weight;  // The source prior per plan source (1 without it).
+  std::vector<double> parallax_px;   // Homography residual of its seeds (-1: unknown).
   std::vector<std::string> warnings;  // Transfer warnings plus the plan's.
   TimingList timing_ms;               // "transfer", "plan".
 };
