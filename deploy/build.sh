@@ -5,15 +5,19 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 bash deploy/install-deps.sh
-werror=OFF
-if [ "${CI:-}" = "true" ]; then werror=ON; fi
+# CI=true turns warnings into errors; otherwise the build keeps whatever it was configured with
+# (a fresh build: warnings shown), so running the test command and the run command one after the
+# other never flips the setting and recompiles everything.
+werror_arg=()
+if [ "${CI:-}" = "true" ]; then werror_arg=(-DSPARSEVIEW_WERROR=ON); fi
 mkdir -p build
-if ! cmake -S . -B build -DSPARSEVIEW_WERROR=$werror "$@" >build/configure.log 2>&1; then
+if ! cmake -S . -B build "${werror_arg[@]}" "$@" >build/configure.log 2>&1; then
   cat build/configure.log >&2
   echo "build: configure FAILED" >&2
   exit 1
 fi
 jobs=$(nproc 2>/dev/null || echo 2)
-echo "build: compiling with $jobs jobs into build/ ($( [ $werror = ON ] && echo 'warnings are errors' || echo 'warnings shown'))"
+werror=$(sed -n 's/^SPARSEVIEW_WERROR:BOOL=//p' build/CMakeCache.txt)
+echo "build: compiling with $jobs jobs into build/ ($( [ "$werror" = ON ] && echo 'warnings are errors' || echo 'warnings shown'))"
 cmake --build build -j"$jobs"
 echo "build: ok (build/bin/sparseview)"

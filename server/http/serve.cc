@@ -74,7 +74,8 @@ int RunServe(const ServeOptions& options) {
       options.http.host != "localhost" && options.http.host != "::1")
     log.Warn("listening beyond loopback without a token: anyone who reaches it can change scenes");
   std::cout << "sparseview: serving " << url << " (data " << data.string() << ")\n"
-            << "  try: curl " << url << "v1/scenes" << std::endl;
+            << "  open it in a browser for the viewer, or try: curl " << url << "v1/scenes"
+            << std::endl;
 
   const int cut = server.Run();
   render_queue.Shutdown();  // Before the server's io_context goes: jobs post their replies to it.
