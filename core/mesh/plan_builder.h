@@ -87,6 +87,12 @@ struct PlanDiagnostics {
 
 double TriangleQuality(const PlanTriangle& triangle, double sigma_px);
 
+// The affine map of the triangle's three corners (dst -> src), and whether it fills the triangle
+// as well as its eq. (2) homography given corner noise sigma_px (novel px) and the epipole
+// e_in_dst: see BuildSourcePlan.
+Eigen::Matrix3d AffineSrcFromDst(const PlanTriangle& triangle);
+bool AffineSuffices(const PlanTriangle& triangle, const Eigen::Vector3d& e_in_dst, double sigma_px);
+
 // One source view's part of the plan; adds to `counts`.
 SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
                            PlanDiagnostics* diagnostics = nullptr);
