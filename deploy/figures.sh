@@ -5,7 +5,8 @@
 #    the novel view "between_0_1" synthesized from the three source views, the same with the
 #    triangle / gap / uncertainty overlays, and the generator's ground truth;
 #  * Merton College I (when $SPARSEVIEW_DATA or ../shared/data has it): view 1 from views 0 and
-#    2 with half of the shared points as seeds, and the real photo of view 1.
+#    2 with half of the shared points as seeds, written to build/figures/ only: renders of the
+#    real photographs are derived from the data and stay out of the repository.
 # Usage: bash deploy/figures.sh   (after deploy/build.sh)
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -28,10 +29,10 @@ if [ -d "$data/merton_college" ]; then
   $sv import vgg "$data/merton_college" --out "$work/merton" --force >/dev/null
   $sv seeds "$work/merton" --view 1 --sources 0,2 --fraction 0.5 --out "$work/merton_seeds.json"
   $sv render "$work/merton" --seeds "$work/merton_seeds.json" --size 768x576 \
-    --out "$out/merton_view1_from_0_2.jpg" --background 255,255,255 --report "$work/merton_report.json"
+    --out "$work/merton_view1_from_0_2.jpg" --background 255,255,255 --report "$work/merton_report.json"
   $sv render "$work/merton" --seeds "$work/merton_seeds.json" --size 768x576 \
-    --out "$out/merton_view1_overlay.jpg" --background 255,255,255 --overlay triangles
-  echo "figures: Merton photo of view 1 is $data/merton_college/images/002.jpg (not copied: data stay out of the repo)"
+    --out "$work/merton_view1_overlay.jpg" --background 255,255,255 --overlay triangles
+  echo "figures: Merton renders in $work/ (compare with $data/merton_college/images/002.jpg)"
 else
   echo "figures: no merton_college under $data; Merton figures skipped"
 fi
