@@ -19,7 +19,6 @@
 #include <fstream>
 #include <map>
 #include <optional>
-#include <random>
 #include <string>
 #include <thread>
 #include <vector>
@@ -29,6 +28,7 @@
 #include "core/render/gl_context.h"
 #include "core/scene/scene_io.h"
 #include "core/synth/synth.h"
+#include "core/transfer/seeds.h"
 #include "core/vgg/scene_dir_writer.h"
 #include "core/vgg/vgg_import.h"
 
@@ -77,22 +77,7 @@ std::optional<BenchScene> MertonScene(const std::string& data) {
   BenchScene b{"Merton College I (3 views)", LoadScene(tmp), {}};
   std::filesystem::remove_all(tmp);
   // View 1 as the novel view from a random half of the points it shares with views 0 and 2.
-  const SceneView& target = b.scene.views[1];
-  std::vector<ViewPoint> pts;
-  const auto in = [&](int v, PointId id) {
-    for (const auto& p : b.scene.views[size_t(v)].points)
-      if (p.id == id) return true;
-    return false;
-  };
-  for (const auto& p : target.points)
-    if (in(0, p.id) && in(2, p.id)) pts.push_back(p);
-  std::mt19937_64 rng(1);
-  std::shuffle(pts.begin(), pts.end(), rng);
-  nlohmann::json seeds = nlohmann::json::array();
-  for (size_t k = 0; k < pts.size() / 2; ++k)
-    seeds.push_back({{"id", pts[k].id}, {"x", pts[k].x}, {"y", pts[k].y}});
-  b.seeds = {
-      {"width", target.width}, {"height", target.height}, {"seeds", seeds}, {"sources", {0, 2}}};
+  b.seeds = SeedsFromView(b.scene, 1, {0, 2}, 0.5, 1);
   return b;
 }
 

@@ -3,10 +3,8 @@
 // the whole chain of core/pipeline on one request (transfer, plan, GL, encode), written
 // atomically. The report holds the transfer report's fields, the plan's triangle counts and the
 // per-stage times (scene load and precomputation included, so a user sees where the time goes).
-#include <chrono>
 #include <cstdio>
 #include <iostream>
-#include <regex>
 
 #include "core/codec/codec.h"
 #include "core/pipeline/novel_view.h"
@@ -15,6 +13,7 @@
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "core/util/timing.h"
 #include "server/commands.h"
 
 namespace sv::cli {
@@ -37,27 +36,15 @@ struct RenderArgs {
   bool no_tjunctions = false;
 };
 
-using Clock = std::chrono::steady_clock;
-double Ms(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
-
-void ParseSize(const std::string& text, int* w, int* h) {
-  static const std::regex re(R"(^([0-9]{1,5})x([0-9]{1,5})$)");
-  std::smatch m;
-  if (!std::regex_match(text, m, re) || std::stoi(m[1]) < 1 || std::stoi(m[2]) < 1 ||
-      std::stoi(m[1]) > 16384 || std::stoi(m[2]) > 16384)
-    throw InputError("--size: '" + text +
-                     "' is not WIDTHxHEIGHT with sides in 1..16384 (e.g. 768x576)");
-  *w = std::stoi(m[1]);
-  *h = std::stoi(m[2]);
-}
-
 void RunRender(const RenderArgs& a) {
-  const auto t0 = Clock::now();
+  const auto t0 = SteadyClock::now();
   // Options first, so that a typo costs nothing.
   NovelViewOptions nv;
-  if (!a.size.empty()) ParseSize(a.size, &nv.width, &nv.height);
+  if (!a.size.empty()) {
+    ParseSizeOption(a.size, &nv.width, &nv.height);
+    if (nv.width < 1 || nv.height < 1 || nv.width > 16384 || nv.height > 16384)
+      throw InputError("--size: " + a.size + " has a side outside 1..16384", "size");
+  }
   if (!a.method.empty()) nv.transfer.method = ParseTransferMethod(a.method, "--method");
   nv.transfer.sources = a.sources;
   nv.tjunctions = !a.no_tjunctions;
@@ -84,11 +71,11 @@ void RunRender(const RenderArgs& a) {
   if (!a.sources.empty()) body.erase("sources");
 
   const Scene scene = LoadScene(a.scene_dir);
-  const auto t1 = Clock::now();
+  const auto t1 = SteadyClock::now();
   const ScenePrecomputation pre = PrecomputeScene(scene);
-  const auto t2 = Clock::now();
+  const auto t2 = SteadyClock::now();
   const NovelViewPlan plan = PlanNovelView(scene, pre, body, nv, a.seeds);
-  const auto t3 = Clock::now();
+  const auto t3 = SteadyClock::now();
 
   std::shared_ptr<render::GlShareGroup> group;
   try {
@@ -99,17 +86,19 @@ void RunRender(const RenderArgs& a) {
   const auto textures = render::SceneTextures::Upload(group, scene);
   auto context = group->CreateContext();
   render::Renderer renderer(*context);
-  const auto t4 = Clock::now();
+  const auto t4 = SteadyClock::now();
   RenderedNovelView image = RenderNovelView(renderer, *textures, plan, out_opt);
-  const auto t5 = Clock::now();
+  const auto t5 = SteadyClock::now();
   WriteFileAtomic(a.out, std::string_view(reinterpret_cast<const char*>(image.bytes.data()),
                                           image.bytes.size()));
-  const auto t6 = Clock::now();
+  const auto t6 = SteadyClock::now();
 
-  TimingList timing = {{"load", Ms(t0, t1)}, {"precompute", Ms(t1, t2)}, {"gl_setup", Ms(t3, t4)}};
+  TimingList timing = {{"load", MsBetween(t0, t1)},
+                       {"precompute", MsBetween(t1, t2)},
+                       {"gl_setup", MsBetween(t3, t4)}};
   timing.insert(timing.end(), plan.timing_ms.begin(), plan.timing_ms.end());
   timing.insert(timing.end(), image.timing_ms.begin(), image.timing_ms.end());
-  timing.push_back({"write", Ms(t5, t6)});
+  timing.push_back({"write", MsBetween(t5, t6)});
   // "total" is the request's own work (what the server does per request), the rest is set-up.
   double request_ms = 0.0;
   for (const auto& [k, v] : plan.timing_ms)

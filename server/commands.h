@@ -15,6 +15,10 @@ void AddRenderCommand(CLI::App& app);
 void AddSeedsCommand(CLI::App& app);
 void AddServeCommand(CLI::App& app);
 
+// --size "WIDTHxHEIGHT" (digits only) -> width, height; InputError naming --size otherwise. The
+// caller checks the range it accepts.
+void ParseSizeOption(const std::string& text, int* width, int* height);
+
 // Parses argv, runs the chosen subcommand, returns the process exit code (0 ok, 2 bad input,
 // 1 internal error), printing "sparseview: error: ..." on stderr for failures.
 int Run(int argc, char** argv);

@@ -1,7 +1,6 @@
 #include "core/pipeline/novel_view.h"
 
 #include <algorithm>
-#include <chrono>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <unordered_map>
@@ -10,22 +9,10 @@
 #include "core/mesh/oriented_epipole.h"
 #include "core/transfer/report.h"
 #include "core/util/error.h"
+#include "core/util/timing.h"
 
 namespace sv {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double Ms(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
-
-// F_b_from_a of the pair (a, b) in this direction, when the pair has one.
-std::optional<Eigen::Matrix3d> PairF(const SceneGeometry& g, int a, int b) {
-  const PairGeometry* p = g.FindPair(a, b);
-  if (p == nullptr || !p->has_fundamental) return std::nullopt;
-  if (p->view_a == a) return p->F_b_from_a;
-  return Eigen::Matrix3d(p->F_b_from_a.transpose());
-}
 
 // The used source that shares the most points with `view` and has F with it: the partner for
 // T-junction recovery (the paper's two-view setting), or -1.
@@ -77,7 +64,7 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
   // would only build it twice.
   std::lock_guard<std::mutex> lock(mutex_);
   if (auto it = cache_.find(key); it != cache_.end()) return it->second;
-  const auto t0 = Clock::now();
+  const auto t0 = SteadyClock::now();
   auto m = std::make_shared<SourceMesh>();
   m->view = view;
   m->views = views;
@@ -108,26 +95,29 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
   m->graph = mesh::BuildOrderGraph(m->tess);
   for (int w : views) {
     if (w == view) continue;
-    const auto F_w_from_v = PairF(geometry, view, w);
+    const auto F_w_from_v = geometry.Fundamental(view, w);
     if (!F_w_from_v) continue;
     m->tjunctions[w] =
         mesh::DetectTJunctions(m->tess, scene.views[size_t(w)], *F_w_from_v, options_.tjunction);
   }
   if (options_.photo_consistency && !full.pixels.empty()) {
-    const auto grey = [&](int v) {
-      const cv::Mat& px = scene.views[size_t(v)].pixels;
-      cv::Mat g;
-      if (px.channels() == 1) {
-        g = px;
-      } else {
-        cv::cvtColor(px, g, px.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+    // Grey images once per scene, shared by every mesh of the cache.
+    if (grey_.empty()) {
+      grey_.resize(scene.views.size());
+      for (size_t v = 0; v < scene.views.size(); ++v) {
+        const cv::Mat& px = scene.views[v].pixels;
+        if (px.empty() || px.channels() == 1) {
+          grey_[v] = px;
+        } else {
+          cv::cvtColor(px, grey_[v], px.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+        }
       }
-      return g;
-    };
+    }
+    const auto grey = [&](int v) { return grey_[size_t(v)]; };
     std::vector<mesh::ConsistencyPartner> partners;
     for (int w : views) {
       if (w == view || scene.views[size_t(w)].pixels.empty()) continue;
-      const auto F_w_from_v = PairF(geometry, view, w);
+      const auto F_w_from_v = geometry.Fundamental(view, w);
       if (!F_w_from_v) continue;
       mesh::ConsistencyPartner p;
       p.grey = grey(w);
@@ -147,7 +137,7 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
   } else {
     m->consistency.weight.assign(m->tess.triangles.size(), 1.0f);
   }
-  m->build_ms = Ms(t0, Clock::now());
+  m->build_ms = MsBetween(t0, SteadyClock::now());
   cache_[key] = m;
   return m;
 }
@@ -167,17 +157,17 @@ std::size_t SourceMeshCache::Bytes() const {
 
 ScenePrecomputation PrecomputeScene(const Scene& scene, const PrecomputeOptions& options) {
   ScenePrecomputation pre;
-  const auto t0 = Clock::now();
+  const auto t0 = SteadyClock::now();
   pre.geometry = ComputeSceneGeometry(scene, options.geometry);
-  const auto t1 = Clock::now();
+  const auto t1 = SteadyClock::now();
   pre.meshes = std::make_shared<SourceMeshCache>(options);
   std::vector<int> all(scene.views.size());
   for (size_t v = 0; v < all.size(); ++v)
     all[v] = int(v);
   for (int v : all)
     pre.meshes->Get(scene, pre.geometry, v, all);
-  pre.geometry_ms = Ms(t0, t1);
-  pre.mesh_ms = Ms(t1, Clock::now());
+  pre.geometry_ms = MsBetween(t0, t1);
+  pre.mesh_ms = MsBetween(t1, SteadyClock::now());
   return pre;
 }
 
@@ -187,14 +177,14 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
   if (pre.geometry.views.size() != scene.views.size() || !pre.meshes)
     throw std::logic_error("PlanNovelView: the precomputation belongs to another scene");
   NovelViewPlan out;
-  const auto t0 = Clock::now();
+  const auto t0 = SteadyClock::now();
   const SeedsDocument doc = ParseSeedsDocument(seeds_document, source);
   if (doc.method) options.transfer.method = ParseTransferMethod(*doc.method);
   if (doc.sources && options.transfer.sources.empty()) options.transfer.sources = *doc.sources;
   out.transfer = Transfer(scene, pre.geometry, doc, options.transfer);
   const TransferResult& r = out.transfer;
   out.warnings = r.warnings;
-  const auto t1 = Clock::now();
+  const auto t1 = SteadyClock::now();
 
   std::unordered_map<PointId, mesh::NovelVertex> by_id;
   by_id.reserve(r.points.size());
@@ -225,7 +215,7 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
 
   std::vector<mesh::SourceRequest> requests;
   std::vector<std::shared_ptr<const SourceMesh>> meshes;  // Keeps the requests' pointers alive.
-  std::vector<double> parallax;  // Per request, px (-1: unknown).
+  std::vector<double> parallax;                           // Per request, px (-1: unknown).
   for (const int v : options.draw_sources)
     if (r.Source(v) == nullptr)
       throw InputError("draw source " + std::to_string(v) +
@@ -280,7 +270,8 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
         for (size_t i = 0; i < a.size(); ++i) {
           const cv::Mat p = H * (cv::Mat_<double>(3, 1) << a[i].x, a[i].y, 1.0);
           const double w = p.at<double>(2);
-          sum += std::pow(p.at<double>(0) / w - b[i].x, 2) + std::pow(p.at<double>(1) / w - b[i].y, 2);
+          sum +=
+              std::pow(p.at<double>(0) / w - b[i].x, 2) + std::pow(p.at<double>(1) / w - b[i].y, 2);
         }
         parallax.push_back(std::sqrt(sum / double(a.size())));
       } else {
@@ -334,19 +325,23 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
   const int width = options.width > 0 ? options.width : doc.width;
   const int height = options.height > 0 ? options.height : doc.height;
   if (width != doc.width || height != doc.height) ScalePlan(&out.plan, width, height);
-  const auto t2 = Clock::now();
-  out.timing_ms = {{"transfer", Ms(t0, t1)}, {"plan", Ms(t1, t2)}};
+  const auto t2 = SteadyClock::now();
+  out.timing_ms = {{"transfer", MsBetween(t0, t1)}, {"plan", MsBetween(t1, t2)}};
   return out;
+}
+
+Eigen::Matrix3d ScaledFromOriginal(int width, int height, int new_width, int new_height) {
+  const double sx = double(new_width) / width, sy = double(new_height) / height;
+  Eigen::Matrix3d S;
+  S << sx, 0, 0.5 * sx - 0.5, 0, sy, 0.5 * sy - 0.5, 0, 0, 1;
+  return S;
 }
 
 void ScalePlan(RenderPlan* plan, int new_width, int new_height) {
   if (new_width <= 0 || new_height <= 0)
     throw InputError("output size " + std::to_string(new_width) + "x" + std::to_string(new_height) +
                      " is not positive");
-  const double sx = double(new_width) / plan->width, sy = double(new_height) / plan->height;
-  // new_from_old on homogeneous pixels: x' = (x + 0.5) s - 0.5.
-  Eigen::Matrix3d S;
-  S << sx, 0, 0.5 * sx - 0.5, 0, sy, 0.5 * sy - 0.5, 0, 0, 1;
+  const Eigen::Matrix3d S = ScaledFromOriginal(plan->width, plan->height, new_width, new_height);
   const Eigen::Matrix3d old_from_new = S.inverse();
   for (SourcePlan& s : plan->sources) {
     for (PlanTriangle& t : s.triangles) {

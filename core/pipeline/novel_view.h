@@ -14,6 +14,7 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 #include <string>
 #include <utility>
 #include <vector>
@@ -75,6 +76,7 @@ class SourceMeshCache {
   PrecomputeOptions options_;
   mutable std::mutex mutex_;
   mutable std::map<std::pair<int, std::vector<int>>, std::shared_ptr<const SourceMesh>> cache_;
+  mutable std::vector<cv::Mat> grey_;  // The views' grey images (photo-consistency), lazily.
 };
 
 // Computed once per scene (scene load), read-only afterwards apart from the mesh cache's own
@@ -111,8 +113,8 @@ struct NovelViewPlan {
   RenderPlan plan;
   // Per used source view (plan.sources order): orientation of the epipoles from the data.
   std::vector<mesh::OrientedEpipoles> epipoles;
-  std::vector<float> source_weight;  // The source prior per plan source (1 without it).
-  std::vector<double> parallax_px;   // Homography residual of its seeds (-1: unknown).
+  std::vector<float> source_weight;   // The source prior per plan source (1 without it).
+  std::vector<double> parallax_px;    // Homography residual of its seeds (-1: unknown).
   std::vector<std::string> warnings;  // Transfer warnings plus the plan's.
   TimingList timing_ms;               // "transfer", "plan".
 };
@@ -123,8 +125,12 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
                             const nlohmann::json& seeds_document, NovelViewOptions options = {},
                             const std::string& source = "request body");
 
-// Scales a plan made for a width x height novel view to new_width x new_height (pixel centres
-// map to pixel centres' scaled positions: x' = (x + 0.5) * s - 0.5).
+// Homogeneous pixels of a width x height image -> the same image scaled to new_width x
+// new_height (pixel convention of core/scene/scene.h: x' = (x + 0.5) * s - 0.5). Lines map by its
+// inverse transpose.
+Eigen::Matrix3d ScaledFromOriginal(int width, int height, int new_width, int new_height);
+
+// Scales a plan made for a width x height novel view to new_width x new_height.
 void ScalePlan(RenderPlan* plan, int new_width, int new_height);
 
 // {"total", "drawn", "culled_backfacing", "tjunctions", "order_cycles_broken",

@@ -1,22 +1,19 @@
 #include "core/pipeline/render_novel_view.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
+
+#include "core/util/timing.h"
 
 namespace sv {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Ms(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
-
 // Seeds-document pixels -> output pixels (the plan may have been scaled, ScalePlan).
+Eigen::Matrix3d OutputFromDocument(const NovelViewPlan& p) {
+  return ScaledFromOriginal(p.transfer.width, p.transfer.height, p.plan.width, p.plan.height);
+}
 Eigen::Vector2d ToOutput(const NovelViewPlan& p, const Eigen::Vector2d& x) {
-  const double sx = double(p.plan.width) / p.transfer.width;
-  const double sy = double(p.plan.height) / p.transfer.height;
-  return {(x.x() + 0.5) * sx - 0.5, (x.y() + 0.5) * sy - 0.5};
+  return (OutputFromDocument(p) * x.homogeneous()).hnormalized();
 }
 
 void DrawOverlays(cv::Mat& bgra, render::Renderer& renderer, const NovelViewPlan& p,
@@ -50,11 +47,7 @@ void DrawOverlays(cv::Mat& bgra, render::Renderer& renderer, const NovelViewPlan
     std::vector<const TransferredPoint*> seeds;
     for (const TransferredPoint& q : p.transfer.points)
       if (q.valid && q.seed) seeds.push_back(&q);
-    const double sx = double(p.plan.width) / p.transfer.width;
-    const double sy = double(p.plan.height) / p.transfer.height;
-    Eigen::Matrix3d S;
-    S << sx, 0, 0.5 * sx - 0.5, 0, sy, 0.5 * sy - 0.5, 0, 0, 1;
-    const Eigen::Matrix3d line_map = S.inverse().transpose();  // lines map by S^-T
+    const Eigen::Matrix3d line_map = OutputFromDocument(p).inverse().transpose();
     std::vector<render::EpipolarLine> lines;
     const size_t step = std::max<size_t>(1, seeds.size() / 8);
     for (size_t i = 0; i < seeds.size() && lines.size() < 8; i += step) {
@@ -79,14 +72,14 @@ RenderedNovelView RenderNovelView(render::Renderer& renderer, const render::Scen
   out.timing_ms.push_back({"readback", r.timing.readback_ms});
   out.bgra = std::move(r.bgra);
   if (options.overlay.any()) {
-    const auto t0 = Clock::now();
+    const auto t0 = SteadyClock::now();
     DrawOverlays(out.bgra, renderer, plan, options.overlay, &out);
-    out.timing_ms.push_back({"overlay", Ms(t0, Clock::now())});
+    out.timing_ms.push_back({"overlay", MsSince(t0)});
   }
   if (options.encode_image) {
-    const auto t0 = Clock::now();
+    const auto t0 = SteadyClock::now();
     out.bytes = codec::EncodeImage(out.bgra, options.encode);
-    out.timing_ms.push_back({"encode", Ms(t0, Clock::now())});
+    out.timing_ms.push_back({"encode", MsSince(t0)});
   }
   return out;
 }

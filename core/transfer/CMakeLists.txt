@@ -10,4 +10,4 @@ sv_add_library(sv_transfer
 # error statistics): never used by the pipeline itself.
 sv_add_library(sv_transfer_eval
   SOURCES eval/evaluation.cc
-  DEPS sv_transfer sv_geometry sv_scene sv_util Eigen3::Eigen)
+  DEPS sv_transfer sv_geometry sv_scene sv_vgg sv_util Eigen3::Eigen)

@@ -93,6 +93,23 @@ const Seed* Context::FindSeed(PointId id) const {
   return &*it;
 }
 
+// The seeds `view` shows: their positions there (xs) and in the novel view (xn), and their ids.
+struct ViewSeeds {
+  std::vector<Eigen::Vector2d> xs, xn;
+  std::vector<PointId> ids;
+};
+ViewSeeds SeedsInView(const Context& ctx, int view) {
+  ViewSeeds out;
+  for (const Seed& s : ctx.seeds) {
+    const auto idx = ctx.geometry->views[view].Find(s.id);
+    if (!idx) continue;
+    out.xs.push_back(ctx.ViewPoint2(view, *idx));
+    out.xn.emplace_back(s.x, s.y);
+    out.ids.push_back(s.id);
+  }
+  return out;
+}
+
 std::vector<PairSeed> PairSeeds(const Context& ctx, const PairGeometry& pair) {
   std::vector<PairSeed> out;
   for (const Seed& s : ctx.seeds) {
@@ -256,15 +273,7 @@ bool RunHomographyPair(const Context& ctx, const PairGeometry& pair, int pair_in
   double rms_sum = 0.0;
   for (int side = 0; side < 2; ++side) {
     const int view = side == 0 ? pair.view_a : pair.view_b;
-    std::vector<Eigen::Vector2d> xs, xn;
-    std::vector<PointId> ids;
-    for (const Seed& s : ctx.seeds) {
-      const auto idx = ctx.geometry->views[view].Find(s.id);
-      if (!idx) continue;
-      xs.push_back(ctx.ViewPoint2(view, *idx));
-      xn.emplace_back(s.x, s.y);
-      ids.push_back(s.id);
-    }
+    auto [xs, xn, ids] = SeedsInView(ctx, view);
     if (xs.size() < static_cast<size_t>(kMinSeedsHomography)) continue;
     if (RmsDistanceFromBestLine(xn) < std::max(3.0 * floor_px, 0.5)) continue;
     std::vector<char> inlier(xs.size(), 1);
@@ -341,15 +350,7 @@ bool RunHomographyPair(const Context& ctx, const PairGeometry& pair, int pair_in
 bool EstimateSourceLink(const Context& ctx, int view, SourceLink* link,
                         std::vector<PointId>* rejected, std::string* why_not) {
   link->view = view;
-  std::vector<Eigen::Vector2d> xs, xn;
-  std::vector<PointId> ids;
-  for (const Seed& s : ctx.seeds) {
-    const auto idx = ctx.geometry->views[view].Find(s.id);
-    if (!idx) continue;
-    xs.push_back(ctx.ViewPoint2(view, *idx));
-    xn.emplace_back(s.x, s.y);
-    ids.push_back(s.id);
-  }
+  auto [xs, xn, ids] = SeedsInView(ctx, view);
   link->shared_seeds = static_cast<int>(xs.size());
   char buf[400];
   if (xs.size() < static_cast<size_t>(kMinSeedsFundamental)) {

@@ -181,6 +181,13 @@ std::optional<size_t> PairGeometry::Find(PointId id) const {
   return static_cast<size_t>(it - points.begin());
 }
 
+std::optional<Eigen::Matrix3d> SceneGeometry::Fundamental(int from, int to) const {
+  const PairGeometry* p = FindPair(from, to);
+  if (p == nullptr || !p->has_fundamental) return std::nullopt;
+  if (p->view_a == from) return p->F_b_from_a;
+  return Eigen::Matrix3d(p->F_b_from_a.transpose());
+}
+
 const PairGeometry* SceneGeometry::FindPair(int a, int b) const {
   if (a > b) std::swap(a, b);
   for (const auto& p : pairs)

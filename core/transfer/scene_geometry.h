@@ -92,6 +92,8 @@ struct SceneGeometry {
   double compute_ms = 0.0;
   // The pair of views a and b in either order, or nullptr.
   const PairGeometry* FindPair(int a, int b) const;
+  // F_to_from (x_to^T F x_from = 0, px) when the pair has a fundamental matrix.
+  std::optional<Eigen::Matrix3d> Fundamental(int from, int to) const;
 };
 
 SceneGeometry ComputeSceneGeometry(const Scene& scene, const SceneGeometryOptions& options = {});

@@ -1,7 +1,9 @@
 #include "core/transfer/seeds.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <set>
 #include <sstream>
 #include <unordered_set>
@@ -132,6 +134,45 @@ void ValidateSeedsAgainstScene(const SeedsDocument& doc, const Scene& scene,
                             "sources[" + std::to_string(i) + "]");
     }
   }
+}
+
+nlohmann::json SeedsFromView(const Scene& scene, int view, std::vector<int> sources,
+                             double fraction, std::uint64_t seed) {
+  const int n = int(scene.views.size());
+  if (view < 0 || view >= n)
+    throw InputError("--view " + std::to_string(view) + ": the scene has views 0.." +
+                     std::to_string(n - 1));
+  if (!(fraction > 0.0 && fraction <= 1.0))
+    throw InputError("--fraction " + std::to_string(fraction) + " is not in (0, 1]");
+  if (sources.empty())
+    for (int v = 0; v < n; ++v)
+      if (v != view) sources.push_back(v);
+  for (int s : sources)
+    if (s < 0 || s >= n || s == view)
+      throw InputError("--sources: " + std::to_string(s) +
+                       " is not a view other than --view (views 0.." + std::to_string(n - 1) + ")");
+  const SceneView& target = scene.views[size_t(view)];
+  std::vector<ViewPoint> shared;
+  for (const ViewPoint& p : target.points) {
+    bool all = true;
+    for (int s : sources)
+      all = all && scene.views[size_t(s)].FindPoint(p.id).has_value();
+    if (all) shared.push_back(p);
+  }
+  std::mt19937_64 rng(seed);
+  std::shuffle(shared.begin(), shared.end(), rng);
+  const size_t k = std::max<size_t>(1, size_t(std::lround(fraction * double(shared.size()))));
+  if (shared.empty())
+    throw InputError("view " + std::to_string(view) + " shares no point with every source " +
+                     nlohmann::json(sources).dump());
+  shared.resize(std::min(k, shared.size()));
+  std::sort(shared.begin(), shared.end(),
+            [](const ViewPoint& x, const ViewPoint& y) { return x.id < y.id; });
+  nlohmann::json seeds = nlohmann::json::array();
+  for (const ViewPoint& p : shared)
+    seeds.push_back({{"id", p.id}, {"x", p.x}, {"y", p.y}});
+  return {
+      {"width", target.width}, {"height", target.height}, {"seeds", seeds}, {"sources", sources}};
 }
 
 }  // namespace sv

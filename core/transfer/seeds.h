@@ -48,4 +48,12 @@ void ValidateSeedsAgainstScene(const SeedsDocument& doc, const Scene& scene,
                                const std::string& source,
                                const std::function<bool(PointId)>& is_point = {});
 
+// The seeds document that makes source view `view` the novel view, rendered from `sources`
+// (empty: every other view): its points that every source sees, a random `fraction` of them
+// (selected with `seed`), ascending id, with "sources" set. InputError (naming --view, --sources,
+// --fraction) for a view or source that is not a view, view among the sources, a fraction outside
+// (0, 1], or no shared point.
+nlohmann::json SeedsFromView(const Scene& scene, int view, std::vector<int> sources,
+                             double fraction, std::uint64_t seed);
+
 }  // namespace sv

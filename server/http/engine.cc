@@ -207,12 +207,10 @@ RenderOutput Engine::Render(WorkerState& worker, const LoadedScene& scene,
   out.encode.jpeg_quality = options.quality;
   out.encode.background = {std::uint8_t(options.background[0]), std::uint8_t(options.background[1]),
                            std::uint8_t(options.background[2])};
-  for (const std::string& o : options.overlay) {
-    out.overlay.triangles = out.overlay.triangles || o == "triangles";
-    out.overlay.gaps = out.overlay.gaps || o == "gaps";
-    out.overlay.uncertainty = out.overlay.uncertainty || o == "uncertainty";
-    out.overlay.epipolar = out.overlay.epipolar || o == "epipolar";
-  }
+  std::string overlay;
+  for (const std::string& o : options.overlay)
+    overlay += (overlay.empty() ? "" : ",") + o;
+  out.overlay = render::ParseOverlaySet(overlay);
   RenderedNovelView image = RenderNovelView(*w.renderer, *scene.engine->textures, plan, out);
   RenderOutput result;
   result.bytes.assign(reinterpret_cast<const char*>(image.bytes.data()), image.bytes.size());

@@ -467,8 +467,8 @@ Response Service::Dispatch(const Request& req, const RouteMatch& m,
   if (id == "listScenes") return ListScenes();
   RequireValidName(param("name"));
   if (id == "getScene") return SceneSummary(param("name"));
-  if (id == "getViewImage") return ViewImage(param("name"), param("i"), false);
-  if (id == "getViewSeeds") return ViewImage(param("name"), param("i"), true);
+  if (id == "getViewImage") return ViewImage(param("name"), param("i"));
+  if (id == "getViewSeeds") return ViewSeeds(param("name"), param("i"));
   if (id == "deleteScene") return DeleteScene(param("name"));
   // Queued: the worker answers through `done`. Until they return, these throw their refusals.
   if (id == "putScene") {
@@ -562,9 +562,9 @@ Response Service::SceneSummary(const std::string& name) const {
   return r;
 }
 
-Response Service::ViewImage(const std::string& name, const std::string& index, bool seeds) const {
-  SceneSnapshot v = store_.Find(name);
-  if (!v) throw SceneNotFound(name);
+namespace {
+// The view `index` names in the stored scene, or the 400 / 404 refusal.
+const SceneView& ViewOf(const SceneSnapshot& v, const std::string& name, const std::string& index) {
   const size_t n = v->meta().views.size();
   if (index.empty() || index.size() > 6 ||
       index.find_first_not_of("0123456789") != std::string::npos)
@@ -576,27 +576,39 @@ Response Service::ViewImage(const std::string& name, const std::string& index, b
                    "scene \"" + name + "\" has " + std::to_string(n) + " views (indices 0.." +
                        std::to_string(n - 1) + "), not " + index,
                    "i");
-  const SceneView& view = v->meta().views[i];
+  return v->meta().views[i];
+}
+}  // namespace
+
+Response Service::ViewImage(const std::string& name, const std::string& index) const {
+  SceneSnapshot v = store_.Find(name);
+  if (!v) throw SceneNotFound(name);
+  const SceneView& view = ViewOf(v, name, index);
   Response r;
-  if (seeds) {
-    // The view's own points as the seeds of a novel view that IS this view, from the others: a
-    // render to compare with the real image.
-    json list = json::array();
-    for (const ViewPoint& p : view.points)
-      list.push_back({{"id", p.id}, {"x", p.x}, {"y", p.y}});
-    json sources = json::array();
-    for (size_t k = 0; k < n; ++k)
-      if (k != i) sources.push_back(k);
-    r = JsonResponse(200, {{"width", view.width},
-                           {"height", view.height},
-                           {"seeds", std::move(list)},
-                           {"sources", std::move(sources)}});
-    r.scene = name;
-    return r;
-  }
   r.body = ReadFile(v->dir() / view.image);  // `v` keeps the directory alive while we read.
   r.content_type = ImageContentType(view.image);
-  r.headers.push_back({"ETag", "\"" + v->version_id() + "-" + std::to_string(i) + "\""});
+  r.headers.push_back({"ETag", "\"" + v->version_id() + "-" +
+                                   std::to_string(&view - v->meta().views.data()) + "\""});
+  r.scene = name;
+  return r;
+}
+
+Response Service::ViewSeeds(const std::string& name, const std::string& index) const {
+  SceneSnapshot v = store_.Find(name);
+  if (!v) throw SceneNotFound(name);
+  const SceneView& view = ViewOf(v, name, index);
+  // The view's own points as the seeds of a novel view that IS this view, from the others: a
+  // render to compare with the real image.
+  json list = json::array();
+  for (const ViewPoint& p : view.points)
+    list.push_back({{"id", p.id}, {"x", p.x}, {"y", p.y}});
+  json sources = json::array();
+  for (size_t k = 0; k < v->meta().views.size(); ++k)
+    if (&v->meta().views[k] != &view) sources.push_back(k);
+  Response r = JsonResponse(200, {{"width", view.width},
+                                  {"height", view.height},
+                                  {"seeds", std::move(list)},
+                                  {"sources", std::move(sources)}});
   r.scene = name;
   return r;
 }

@@ -111,8 +111,9 @@ class Service {
   Response MetricsText() const;
   Response ListScenes() const;
   Response SceneSummary(const std::string& name) const;
-  // The image of view `index`, or (seeds) the seeds document of that view from the others.
-  Response ViewImage(const std::string& name, const std::string& index, bool seeds) const;
+  Response ViewImage(const std::string& name, const std::string& index) const;
+  // The seeds document that renders view `index` from the other views.
+  Response ViewSeeds(const std::string& name, const std::string& index) const;
   Response DeleteScene(const std::string& name);
   void PutScene(const Request& req, std::shared_ptr<TempFile> upload, const std::string& name,
                 std::function<void(Response)> done);

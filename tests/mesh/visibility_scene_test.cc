@@ -100,11 +100,9 @@ Outcome RunCase(const Case& c) {
     const SourceLink* link = transferred.Source(c.src);
     EXPECT_NE(link, nullptr);
     if (link) F_ns = link->F_novel_from_src;
-    const PairGeometry* pair = geometry.FindPair(c.src, c.other);
-    EXPECT_NE(pair, nullptr);
-    if (pair)
-      F_os =
-          pair->view_a == c.src ? pair->F_b_from_a : Eigen::Matrix3d(pair->F_b_from_a.transpose());
+    const auto F = geometry.Fundamental(c.src, c.other);
+    EXPECT_TRUE(F.has_value());
+    if (F) F_os = *F;
     transfer = [&](const Eigen::Vector2d& x_s,
                    const Eigen::Vector2d& x_o) -> std::optional<NovelVertex> {
       const auto p = TransferCorrespondence(transferred, geometry, c.src, x_s, c.other, x_o);

@@ -3,46 +3,16 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <string>
 
 #include "core/geometry/bundle.h"
 #include "core/geometry/projective.h"
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
+#include "core/vgg/vgg_text.h"
 
 namespace sv::eval {
 namespace {
-
-std::vector<std::vector<std::string>> ReadRows(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  if (!in) throw InputError(p.string() + ": cannot be read");
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream ss(line);
-    std::vector<std::string> row;
-    std::string tok;
-    while (ss >> tok)
-      row.push_back(tok);
-    if (!row.empty()) rows.push_back(row);
-  }
-  return rows;
-}
-
-double ToDouble(const std::string& s, const std::filesystem::path& p) {
-  size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(s, &used);
-  } catch (...) {
-    used = 0;
-  }
-  if (used != s.size() || !std::isfinite(v))
-    throw InputError(p.string() + ": not a finite number: '" + s + "'");
-  return v;
-}
 
 std::string Name(int i) {
   char buf[16];
@@ -52,14 +22,15 @@ std::string Name(int i) {
 
 }  // namespace
 
+// The tables through core/vgg's strict readers (row positions matter: row k of nview-corners is
+// scene point k), the image sizes from the image headers.
 VggEvaluationSet LoadVggEvaluationSet(const std::filesystem::path& dir) {
   VggEvaluationSet set;
-  const auto nview = ReadRows(dir / "2D" / "nview-corners");
-  if (nview.empty()) throw InputError((dir / "2D/nview-corners").string() + ": empty");
-  const size_t nv = nview[0].size();
-  for (size_t i = 0; i < nv; ++i) {
+  const vgg::MatchTable nview = vgg::ReadMatchTable(dir / "2D" / "nview-corners", "corner");
+  if (nview.rows.empty()) throw InputError((dir / "2D/nview-corners").string() + ": empty");
+  for (size_t i = 0; i < nview.columns; ++i) {
     const auto cpath = dir / "2D" / (Name(static_cast<int>(i)) + ".corners");
-    const auto corners = ReadRows(cpath);
+    const vgg::NumberTable corners = vgg::ReadNumberTable(cpath, 2, "x y");
     SceneView view;
     view.image = "images/" + Name(static_cast<int>(i)) + ".jpg";
     int w = 0, h = 0;
@@ -69,19 +40,14 @@ VggEvaluationSet LoadVggEvaluationSet(const std::filesystem::path& dir) {
     }
     view.width = w;
     view.height = h;
-    for (size_t k = 0; k < nview.size(); ++k) {
-      if (nview[k].size() != nv)
+    for (size_t k = 0; k < nview.rows.size(); ++k) {
+      const auto idx = nview.rows[k][i];
+      if (!idx) continue;
+      if (*idx >= static_cast<std::int64_t>(corners.rows.size()))
         throw InputError((dir / "2D/nview-corners").string() + ": row " + std::to_string(k) +
-                         " has the wrong column count");
-      if (nview[k][i] == "*") continue;
-      const double idx = ToDouble(nview[k][i], dir / "2D/nview-corners");
-      if (idx < 0 || idx >= static_cast<double>(corners.size()) || idx != std::floor(idx))
-        throw InputError((dir / "2D/nview-corners").string() + ": row " + std::to_string(k) +
-                         ": corner index out of range");
-      const auto& c = corners[static_cast<size_t>(idx)];
-      if (c.size() < 2) throw InputError(cpath.string() + ": short row");
-      view.points.push_back(
-          {static_cast<PointId>(k), ToDouble(c[0], cpath), ToDouble(c[1], cpath)});
+                         ": corner index " + std::to_string(*idx) + " out of range");
+      const auto& c = corners.rows[static_cast<size_t>(*idx)];
+      view.points.push_back({static_cast<PointId>(k), c[0], c[1]});
     }
     if (w == 0) {
       // No image: a frame that holds every point.
@@ -94,14 +60,14 @@ VggEvaluationSet LoadVggEvaluationSet(const std::filesystem::path& dir) {
       view.height = static_cast<int>(my) + 2;
     }
     set.scene.views.push_back(std::move(view));
-    const auto P = ReadRows(dir / "2D" / (Name(static_cast<int>(i)) + ".P"));
-    if (P.size() != 3 || P[0].size() != 4 || P[1].size() != 4 || P[2].size() != 4)
-      throw InputError((dir / "2D" / (Name(static_cast<int>(i)) + ".P")).string() +
-                       ": not a 3x4 matrix");
+    const auto ppath = dir / "2D" / (Name(static_cast<int>(i)) + ".P");
+    const vgg::NumberTable P = vgg::ReadNumberTable(ppath, 4, "a 3x4 camera matrix");
+    if (P.rows.size() != 3 || P.columns != 4)
+      throw InputError(ppath.string() + ": not a 3x4 matrix");
     Matrix34d M;
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 4; ++c)
-        M(r, c) = ToDouble(P[r][c], dir / "2D");
+        M(r, c) = P.rows[size_t(r)][size_t(c)];
     set.P_true.push_back(M);
   }
   set.scene.name = dir.filename().string();
