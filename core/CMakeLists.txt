@@ -1,6 +1,8 @@
 # One folder per module, each one library target (sv_<module>), in data-flow order:
-# util -> scene -> synth / vgg -> geometry -> transfer -> mesh -> plan -> render -> codec -> pipeline.
-foreach(module IN ITEMS util scene synth vgg geometry transfer plan mesh render codec pipeline)
+# util -> scene -> synth / vgg -> geometry -> transfer -> matching -> mesh -> plan -> render -> codec
+# -> pipeline.
+foreach(module IN ITEMS util scene synth vgg geometry transfer matching plan mesh render codec
+                       pipeline)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

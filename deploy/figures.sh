@@ -26,7 +26,8 @@ $sv render "$work/demo" --seeds "$seeds" --out "$out/demo_overlay.jpg" --backgro
   --overlay triangles,gaps,uncertainty
 data=${SPARSEVIEW_DATA:-$root/../shared/data}
 if [ -d "$data/merton_college" ]; then
-  $sv import vgg "$data/merton_college" --out "$work/merton" --force >/dev/null
+  # Densified among the two source views only: view 1, the one rendered, takes no part.
+  $sv import vgg "$data/merton_college" --out "$work/merton" --force --densify-views 0,2 >/dev/null
   $sv seeds "$work/merton" --view 1 --sources 0,2 --fraction 0.5 --out "$work/merton_seeds.json"
   $sv render "$work/merton" --seeds "$work/merton_seeds.json" --size 768x576 \
     --out "$work/merton_view1_from_0_2.jpg" --background 255,255,255 --report "$work/merton_report.json"

@@ -4,7 +4,10 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <opencv2/imgcodecs.hpp>
 
+#include "core/matching/guided_matching.h"
+#include "core/transfer/scene_geometry.h"
 #include "core/util/error.h"
 #include "core/vgg/scene_dir_writer.h"
 #include "core/vgg/vgg_import.h"
@@ -19,7 +22,42 @@ struct ImportVggArgs {
   std::string name;
   double snap_tolerance_px = vgg::kDefaultSnapTolerancePx;
   bool force = false;
+  bool densify = false;
+  std::vector<int> densify_views;
 };
+
+// Guided matching of every corner into the views that have no match for it (core/matching).
+void Densify(vgg::ImportedScene* imported, const std::vector<int>& views) {
+  Scene& scene = imported->scene;
+  for (size_t v = 0; v < scene.views.size(); ++v) {
+    // Decoded and checked by the importer already; read again for the matcher.
+    scene.views[v].pixels = cv::imread(imported->image_sources[v].string(), cv::IMREAD_GRAYSCALE);
+    if (scene.views[v].pixels.empty())
+      throw InputError(imported->image_sources[v].string() + ": cannot decode the image");
+  }
+  const SceneGeometry geometry = ComputeSceneGeometry(scene);
+  matching::GuidedMatchingOptions options;
+  for (int v : views)
+    if (v < 0 || v >= int(scene.views.size()))
+      throw InputError("--densify-views: view " + std::to_string(v) +
+                       " does not exist (accepted: 0.." + std::to_string(scene.views.size() - 1) +
+                       ")");
+  options.views = views;
+  const matching::DensifyReport r =
+      matching::DensifyScene(&scene, geometry, imported->unmatched_corners, options);
+  std::cout << "densified: " << r.observations_added << " observations added by guided matching "
+            << "along epipolar lines (" << r.points_added << " of them new points from unmatched "
+            << "corners) in " << FormatValue(std::round(r.ms)) << " ms\n";
+  for (const matching::DirectionStats& d : r.directions)
+    std::cout << "  view " << d.from << " -> " << d.to << ": " << d.matched << " of "
+              << d.candidates << " corners matched (" << d.new_points
+              << " new points; rejected: " << d.outside
+              << " outside the shared points or the image, " << d.flat << " flat, " << d.low_score
+              << " low score, " << d.failed_back << " not matching back, " << d.ambiguous
+              << " ambiguous, " << d.conflicts << " on another point)\n";
+  for (SceneView& v : scene.views)
+    v.pixels.release();
+}
 
 void RunImportVgg(const ImportVggArgs& args) {
   const auto start = std::chrono::steady_clock::now();
@@ -28,11 +66,12 @@ void RunImportVgg(const ImportVggArgs& args) {
   vgg::ImportOptions options;
   options.name = args.name;
   options.snap_tolerance_px = args.snap_tolerance_px;
-  const vgg::ImportedScene imported = vgg::ReadVggDirectory(args.dir, options);
+  vgg::ImportedScene imported = vgg::ReadVggDirectory(args.dir, options);
+  std::cout << "imported " << vgg::FormatImportReport(imported.report);
+  if (args.densify || !args.densify_views.empty()) Densify(&imported, args.densify_views);
   WriteSceneDirAtomic(imported.scene, imported.image_sources, args.out, write_options);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::cout << "imported " << vgg::FormatImportReport(imported.report);
   std::cout << "wrote scene \"" << imported.scene.name << "\" to " << args.out << " in "
             << FormatValue(std::round(seconds * 1000.0) / 1000.0) << " s\n";
 }
@@ -59,6 +98,14 @@ void AddImportCommand(CLI::App& app) {
                   "to become an edge")
       ->capture_default_str();
   vgg->add_flag("--force", args->force, "Replace an existing scene directory at --out");
+  vgg->add_flag("--densify", args->densify,
+                "Match each corner (tracked or not) into the views that have no match for it, "
+                "by correlation along its epipolar line (more corners for the meshes; recorded "
+                "under \"densified\" in scene.json)");
+  vgg->add_option("--densify-views", args->densify_views,
+                  "Densify among these views only, e.g. 0,2 (implies --densify; evaluations keep "
+                  "the view they render out of the matching)")
+      ->delimiter(',');
   vgg->callback([args] { RunImportVgg(*args); });
 }
 

@@ -29,6 +29,10 @@ struct ViewPoint {
   PointId id = 0;
   double x = 0.0;
   double y = 0.0;
+  // Found by guided matching along its epipolar line (core/matching), not detected and matched:
+  // it lies on the epipolar line of the fundamental matrix that placed it by construction, so
+  // it takes no part in estimating that geometry (scene.json: "guided": true).
+  bool guided = false;
 };
 
 struct ViewEdge {

@@ -123,6 +123,10 @@ SceneView ParseView(const json& jv, const Where& w) {
     p.id = RequireInt(Require(jp, "id", wp), wp["id"], 0, std::numeric_limits<std::int64_t>::max());
     p.x = RequireFinite(Require(jp, "x", wp), wp["x"]);
     p.y = RequireFinite(Require(jp, "y", wp), wp["y"]);
+    if (auto g = jp.find("guided"); g != jp.end()) {
+      if (!g->is_boolean()) wp["guided"].Fail("expected true or false, got " + Describe(*g));
+      p.guided = g->get<bool>();
+    }
     if (p.x < lo || p.x > xmax || p.y < lo || p.y > ymax) {
       std::ostringstream m;
       m << "point id " << p.id << " at (" << FormatValue(p.x) << ", " << FormatValue(p.y)
@@ -349,7 +353,11 @@ json SceneToJson(const Scene& scene) {
     jv["height"] = v.height;
     json pts = json::array();
     for (const auto& p : v.points)
-      pts.push_back({{"id", p.id}, {"x", p.x}, {"y", p.y}});
+      if (p.guided) {
+        pts.push_back({{"id", p.id}, {"x", p.x}, {"y", p.y}, {"guided", true}});
+      } else {
+        pts.push_back({{"id", p.id}, {"x", p.x}, {"y", p.y}});
+      }
     jv["points"] = std::move(pts);
     json edges = json::array();
     for (const auto& e : v.edges)

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <span>
 
 #include "core/geometry/homography.h"
 #include "core/geometry/projective.h"
@@ -36,16 +37,49 @@ void ComputePair(const Scene& scene, const std::vector<ViewFrame>& frames,
   }
   std::sort(pg->points.begin(), pg->points.end(),
             [](const PairPoint& x, const PairPoint& y) { return x.id < y.id; });
-  const size_t n = pg->points.size();
-  if (n < static_cast<size_t>(opt.min_shared_points)) return;
-  std::vector<Eigen::Vector2d> xa(n), xb(n);
-  for (size_t i = 0; i < n; ++i) {
+  // Observations found by guided matching (ViewPoint::guided) lie on the epipolar lines of the F
+  // that placed them: they would only pull the fit towards itself and shrink the noise estimate
+  // (which then calls detected points outliers). The geometry is estimated on the other points
+  // (listed first below); guided ones join the final reconstruction only.
+  std::stable_partition(pg->points.begin(), pg->points.end(), [&](const PairPoint& p) {
+    return !va.points[p.index_a].guided && !vb.points[p.index_b].guided;
+  });
+  const size_t n_all = pg->points.size();
+  const size_t n = static_cast<size_t>(
+      std::count_if(pg->points.begin(), pg->points.end(), [&](const PairPoint& p) {
+        return !va.points[p.index_a].guided && !vb.points[p.index_b].guided;
+      }));
+  if (n < static_cast<size_t>(opt.min_shared_points)) {
+    std::sort(pg->points.begin(), pg->points.end(),
+              [](const PairPoint& x, const PairPoint& y) { return x.id < y.id; });
+    return;
+  }
+  std::vector<Eigen::Vector2d> xa(n_all), xb(n_all);
+  for (size_t i = 0; i < n_all; ++i) {
     xa[i] = {va.points[pg->points[i].index_a].x, va.points[pg->points[i].index_a].y};
     xb[i] = {vb.points[pg->points[i].index_b].x, vb.points[pg->points[i].index_b].y};
   }
+  // Restores the id order (PairGeometry::Find) of points and of the per-point results.
+  auto restore_order = [&] {
+    std::vector<size_t> perm(n_all);
+    for (size_t i = 0; i < n_all; ++i)
+      perm[i] = i;
+    std::sort(perm.begin(), perm.end(),
+              [&](size_t x, size_t y) { return pg->points[x].id < pg->points[y].id; });
+    auto apply = [&](auto& v) {
+      if (v.size() != n_all) return;
+      auto copy = v;
+      for (size_t i = 0; i < n_all; ++i)
+        v[i] = copy[perm[i]];
+    };
+    apply(pg->points);
+    apply(pg->X);
+    apply(pg->X_covariance);
+  };
+  const std::span<const Eigen::Vector2d> xa_est(xa.data(), n), xb_est(xb.data(), n);
   char buf[256];
-  const auto F0 = EstimateFundamental8Point(xa, xb);
-  const auto H = EstimateHomographyDlt(xa, xb);
+  const auto F0 = EstimateFundamental8Point(xa_est, xb_est);
+  const auto H = EstimateHomographyDlt(xa_est, xb_est);
   if (!F0) {
     // The linear system leaves F undetermined: exact planar (or rotation-only) data.
     pg->degenerate = true;
@@ -55,12 +89,16 @@ void ComputePair(const Scene& scene, const std::vector<ViewFrame>& frames,
                   "rotation); a homography is the model",
                   pg->view_a, pg->view_b, n);
     warnings->push_back(buf);
+    restore_order();
     return;
   }
-  auto fit = FitTwoView(xa, xb, *F0, /*compute_covariance=*/false);
-  if (!fit) return;
+  auto fit = FitTwoView(xa_est, xb_est, *F0, /*compute_covariance=*/false);
+  if (!fit) {
+    restore_order();
+    return;
+  }
   const double sigma0 = std::max(RobustSigma(fit->reprojection_px2), opt.min_sigma_px);
-  std::vector<std::uint8_t> inlier(n, 1);
+  std::vector<std::uint8_t> inlier(n_all, 1);
   bool outliers = false;
   for (size_t i = 0; i < n; ++i)
     if (SampsonDistance(fit->F_b_from_a, xa[i], xb[i]) > opt.outlier_sigmas * sigma0)
@@ -68,7 +106,7 @@ void ComputePair(const Scene& scene, const std::vector<ViewFrame>& frames,
   Eigen::Matrix3d F = fit->F_b_from_a;
   if (outliers && n >= 15) {
     std::vector<std::uint8_t> mask;
-    const auto Fr = EstimateFundamentalMagsac(xa, xb, std::max(3.0 * sigma0, 1.0), &mask);
+    const auto Fr = EstimateFundamentalMagsac(xa_est, xb_est, std::max(3.0 * sigma0, 1.0), &mask);
     if (Fr) {
       pg->robust_used = true;
       F = *Fr;
@@ -92,36 +130,54 @@ void ComputePair(const Scene& scene, const std::vector<ViewFrame>& frames,
     sigma = std::max(RobustSigma(refit->reprojection_px2), opt.min_sigma_px);
     fit = std::move(refit);
     if (round == 1) {
-      // Final: store the reconstruction for the inliers.
+      // Final: store the reconstruction for the inliers, and for the guided points, which join
+      // one last fit started at this F (they agree with it; sigma stays the detected points').
+      std::vector<size_t> members;
+      for (size_t i = 0; i < n; ++i)
+        if (inlier[i]) members.push_back(i);
+      pg->sigma_px = fit->sigma_px;
+      const double s2 = fit->sigma_px * fit->sigma_px;
+      if (n_all > n) {
+        for (size_t i = n; i < n_all; ++i) {
+          ia.push_back(xa[i]);
+          ib.push_back(xb[i]);
+        }
+        if (auto joint = FitTwoView(ia, ib, F, /*compute_covariance=*/true)) {
+          fit = std::move(joint);
+          F = fit->F_b_from_a;
+          for (size_t i = n; i < n_all; ++i) {
+            members.push_back(i);
+            inlier[i] = 1;
+          }
+        }
+      }
       pg->P_a = fit->P_a;
       pg->P_b = fit->P_b;
-      pg->X.assign(n, Eigen::Vector4d::Zero());
-      pg->X_covariance.assign(n, Eigen::Matrix4d::Zero());
-      const double s2 = fit->sigma_px * fit->sigma_px;
-      size_t k = 0;
-      for (size_t i = 0; i < n; ++i) {
-        if (!inlier[i]) continue;
-        pg->X[i] = fit->X[k];
-        pg->X_covariance[i] = s2 * fit->X_covariance[k];
-        ++k;
+      pg->X.assign(n_all, Eigen::Vector4d::Zero());
+      pg->X_covariance.assign(n_all, Eigen::Matrix4d::Zero());
+      for (size_t k = 0; k < members.size(); ++k) {
+        pg->X[members[k]] = fit->X[k];
+        pg->X_covariance[members[k]] = s2 * fit->X_covariance[k];
       }
-      pg->sigma_px = fit->sigma_px;
       // The inlier set of this fit is final even if a point now drifts past the threshold.
       break;
     }
   }
-  if (pg->X.empty()) return;
+  if (pg->X.empty()) {
+    restore_order();
+    return;
+  }
   pg->has_fundamental = true;
   pg->F_b_from_a = F;
   pg->epipoles = FundamentalEpipoles(F);
   double ss = 0.0;
   std::vector<double> e2f, e2h;
-  for (size_t i = 0; i < n; ++i) {
+  for (size_t i = 0; i < n_all; ++i) {
     PairPoint& p = pg->points[i];
     p.residual = EpipolarDistances(F, xa[i], xb[i]);
     p.sampson_px = SampsonDistance(F, xa[i], xb[i]);
     p.inlier = inlier[i];
-    if (!p.inlier) continue;
+    if (!p.inlier || i >= n) continue;  // RMS and model selection: detected points only.
     ++pg->num_inliers;
     ss += p.residual.in_a * p.residual.in_a + p.residual.in_b * p.residual.in_b;
     const Eigen::Vector3d ya = pg->P_a * pg->X[i], yb = pg->P_b * pg->X[i];
@@ -170,6 +226,7 @@ void ComputePair(const Scene& scene, const std::vector<ViewFrame>& frames,
                   opt.outlier_sigmas * sigma);
     warnings->push_back(buf);
   }
+  restore_order();
 }
 
 }  // namespace

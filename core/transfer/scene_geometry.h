@@ -62,7 +62,7 @@ struct PairGeometry {
   Epipoles epipoles;  // in_a: image of b's centre; in_b: image of a's centre (unit, homogeneous)
   double sigma_px = 0.0;         // noise estimate from the gold-standard residual
   double rms_epipolar_px = 0.0;  // RMS over inliers of both epipolar distances
-  int num_inliers = 0;
+  int num_inliers = 0;  // Detected (not guided, ViewPoint::guided) points within the threshold.
   bool robust_used = false;  // MAGSAC++ ran (outliers were present)
 
   // Model selection: degenerate = a homography explains the inliers as well as F.

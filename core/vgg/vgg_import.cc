@@ -422,6 +422,13 @@ ImportedScene ReadVggDirectory(const fs::path& dir, const ImportOptions& options
     ++report.points_by_views[seen];
   }
 
+  out.unmatched_corners.resize(n);
+  for (size_t v = 0; v < n; ++v)
+    for (size_t i = 0; i < corners[v].rows.size(); ++i)
+      if (row_of_corner[v][i] < 0)
+        out.unmatched_corners[v].push_back(
+            {static_cast<PointId>(i), corners[v].rows[i][0], corners[v].rows[i][1]});
+
   // Edges from each view's line segments.
   std::vector<SnapResult> snaps(n);
   std::vector<size_t> segment_counts(n, 0);

@@ -102,6 +102,9 @@ struct ImportReport {
 struct ImportedScene {
   Scene scene;  // views[i].image = "00i.<ext>", width/height from the decoded image.
   std::vector<std::filesystem::path> image_sources;  // The file to copy for each view.
+  // Per view, the corners of its .corners file that no nview-corners row uses (id = their row in
+  // that file): not scene points, but candidates for guided matching (core/matching).
+  std::vector<std::vector<ViewPoint>> unmatched_corners;
   ImportReport report;
 };
 

@@ -104,6 +104,21 @@ TEST_F(SceneIoTest, UnknownFieldsArePreservedForExtensions) {
   EXPECT_EQ(SceneToJson(s)["views"][0]["tjunctions"], json::array({1, 2}));
 }
 
+TEST_F(SceneIoTest, GuidedObservationsRoundTripAndAreChecked) {
+  json doc = ValidDoc();
+  doc["views"][1]["points"][2]["guided"] = true;
+  WriteDoc(dir_.path(), doc);
+  const Scene s = LoadScene(dir_.path());
+  EXPECT_TRUE(s.views[1].points[2].guided);
+  EXPECT_FALSE(s.views[1].points[1].guided);
+  const json back = SceneToJson(s);
+  EXPECT_EQ(back["views"][1]["points"][2]["guided"], true);
+  EXPECT_FALSE(back["views"][1]["points"][1].contains("guided"));  // Detected: field omitted.
+  doc["views"][1]["points"][2]["guided"] = "yes";
+  EXPECT_THAT(LoadError(doc),
+              HasSubstr("views[1].points[2].guided: expected true or false, got the string"));
+}
+
 TEST_F(SceneIoTest, PointsOnTheImageBorderWithinToleranceAreAccepted) {
   json doc = ValidDoc();
   doc["views"][0]["points"][0]["x"] = -0.5 - 0.9;

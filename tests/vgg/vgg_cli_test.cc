@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/util/fs.h"
 #include "tests/testing/testing.h"
 #include "tests/vgg/vgg_fixture.h"
 
@@ -23,6 +24,7 @@ using ::sv::testing::GoodVggFiles;
 using ::sv::testing::RunCli;
 using ::sv::testing::TempDir;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 std::vector<std::string> Entries(const fs::path& dir) {
   std::vector<std::string> out;
@@ -81,6 +83,41 @@ TEST(VggCli, MertonImportThenInfo) {
   EXPECT_EQ(forced.exit_code, 0) << forced.err;
   EXPECT_THAT(forced.out, HasSubstr("wrote scene \"merton\""));
   EXPECT_EQ(Entries(tmp.path()), (std::vector<std::string>{"m"}));
+}
+
+// `--densify-views`: guided matching among the named views (core/matching), reported per
+// direction, recorded in scene.json, matches marked "guided"; a view that does not exist is an
+// error that writes nothing.
+TEST(VggCli, MertonImportDensified) {
+  SV_REQUIRE_REAL_DATA(dir, "merton_college");
+  TempDir tmp;
+  const fs::path out = tmp / "m";
+  const CliResult r =
+      RunCli({"import", "vgg", dir.string(), "--out", out.string(), "--densify-views", "0,2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::cout << r.out;
+  EXPECT_THAT(r.out, HasSubstr("observations added by guided matching along epipolar lines"));
+  EXPECT_THAT(r.out, HasSubstr("view 0 -> 2: "));
+  EXPECT_THAT(r.out, HasSubstr("view 2 -> 0: "));
+  EXPECT_THAT(r.out, Not(HasSubstr("view 0 -> 1")));
+  const auto j = nlohmann::json::parse(sv::ReadFile(out / "scene.json"));
+  const auto& d = j["densified"];
+  ASSERT_TRUE(d.is_object());
+  EXPECT_EQ(d["directions"].size(), 2u);
+  int guided = 0;
+  for (const auto& v : j["views"])
+    for (const auto& p : v["points"])
+      guided += p.value("guided", false) ? 1 : 0;
+  EXPECT_EQ(guided, d["observations_added"].get<int>());
+  EXPECT_GT(guided, 150);
+  for (const auto& p : j["views"][1]["points"])
+    EXPECT_FALSE(p.value("guided", false));  // View 1 took no part.
+
+  const CliResult bad = RunCli(
+      {"import", "vgg", dir.string(), "--out", (tmp / "b").string(), "--densify-views", "0,7"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("--densify-views: view 7 does not exist (accepted: 0..2)"));
+  EXPECT_FALSE(fs::exists(tmp / "b"));
 }
 
 TEST(VggCli, VariationsImportAndPassInfo) {
