@@ -18,11 +18,13 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "core/matching/guided_matching.h"
 #include "core/pipeline/novel_view.h"
 #include "core/pipeline/render_novel_view.h"
 #include "core/render/gl_context.h"
@@ -65,16 +67,29 @@ BenchScene HouseScene() {
   return b;
 }
 
-// Merton through the importer, written to a temporary scene directory and loaded like a user's.
-std::optional<BenchScene> MertonScene(const std::string& data) {
+// Merton through the importer, written to a temporary scene directory and loaded like a user's;
+// `densify`: as `sparseview import vgg --densify-views 0,2` (guided matches among the sources).
+std::optional<BenchScene> MertonScene(const std::string& data, bool densify) {
   const std::filesystem::path dir = std::filesystem::path(data) / "merton_college";
   if (data.empty() || !std::filesystem::exists(dir)) return std::nullopt;
   const auto tmp =
       std::filesystem::temp_directory_path() / ("sv_pipeline_bench_" + std::to_string(::getpid()));
   std::filesystem::remove_all(tmp);
-  const vgg::ImportedScene imported = vgg::ReadVggDirectory(dir);
+  vgg::ImportedScene imported = vgg::ReadVggDirectory(dir);
+  if (densify) {
+    for (size_t v = 0; v < imported.scene.views.size(); ++v)
+      imported.scene.views[v].pixels =
+          cv::imread(imported.image_sources[v].string(), cv::IMREAD_GRAYSCALE);
+    matching::GuidedMatchingOptions options;
+    options.views = {0, 2};
+    matching::DensifyScene(&imported.scene, ComputeSceneGeometry(imported.scene),
+                           imported.unmatched_corners, options);
+  }
   WriteSceneDirAtomic(imported.scene, imported.image_sources, tmp, {});
-  BenchScene b{"Merton College I (3 views)", LoadScene(tmp), {}};
+  BenchScene b{densify ? "Merton College I (3 views), densified among 0 and 2"
+                       : "Merton College I (3 views)",
+               LoadScene(tmp),
+               {}};
   std::filesystem::remove_all(tmp);
   // View 1 as the novel view from a random half of the points it shares with views 0 and 2.
   b.seeds = SeedsFromView(b.scene, 1, {0, 2}, 0.5, 1);
@@ -110,8 +125,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "pipeline_bench: generating the synthetic scene...\n");
     scenes.push_back(HouseScene());
     std::fprintf(stderr, "pipeline_bench: importing Merton from %s...\n", data.c_str());
-    if (auto m = MertonScene(data)) {
+    if (auto m = MertonScene(data, false)) {
       scenes.push_back(std::move(*m));
+      scenes.push_back(std::move(*MertonScene(data, true)));
     } else {
       std::printf("(Merton skipped: no merton_college under --data '%s')\n\n", data.c_str());
     }
