@@ -174,6 +174,7 @@ TextureFilter ParseTextureFilter(const std::string& text, const std::string& fie
   if (text == "bilinear") return TextureFilter::kBilinear;
   if (text == "trilinear") return TextureFilter::kTrilinear;
   if (text == "anisotropic") return TextureFilter::kAnisotropic;
+  if (text == "nearest") return TextureFilter::kNearest;
   throw InputError(field + ": texture filter '" + text +
                        "' is not one of auto, bilinear, trilinear, anisotropic",
                    field);
@@ -187,6 +188,8 @@ const char* TextureFilterName(TextureFilter filter) {
       return "bilinear";
     case TextureFilter::kTrilinear:
       return "trilinear";
+    case TextureFilter::kNearest:
+      return "nearest";
     case TextureFilter::kAnisotropic:
       return "anisotropic";
   }
@@ -204,7 +207,7 @@ struct Renderer::Impl {
   const Composite& CompositeFor(int num_layers);
   GlVertexArray draw_vao, count_vao, empty_vao;
   GlBuffer vertices;
-  GlSampler bilinear, trilinear, anisotropic;
+  GlSampler bilinear, trilinear, anisotropic, nearest;
   GLint max_renderbuffer_size = 0;
   GLint max_viewport[2] = {0, 0};
 
@@ -443,7 +446,8 @@ Renderer::Renderer(GlContext& context) : context_(context), impl_(std::make_uniq
   m.bilinear = GlSampler::Create();
   m.trilinear = GlSampler::Create();
   m.anisotropic = GlSampler::Create();
-  for (const GlSampler* s : {&m.bilinear, &m.trilinear, &m.anisotropic}) {
+  m.nearest = GlSampler::Create();
+  for (const GlSampler* s : {&m.bilinear, &m.trilinear, &m.anisotropic, &m.nearest}) {
     gl.SamplerParameteri(s->id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
     gl.SamplerParameteri(s->id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     gl.SamplerParameteri(s->id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
@@ -451,6 +455,8 @@ Renderer::Renderer(GlContext& context) : context_(context), impl_(std::make_uniq
   gl.SamplerParameteri(m.bilinear.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
   gl.SamplerParameteri(m.trilinear.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
   gl.SamplerParameteri(m.anisotropic.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  gl.SamplerParameteri(m.nearest.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  gl.SamplerParameteri(m.nearest.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
 
   gl.GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &m.max_renderbuffer_size);
   gl.GetIntegerv(GL_MAX_VIEWPORT_DIMS, m.max_viewport);
@@ -545,6 +551,7 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
     GLuint sampler = m.bilinear.id();
     if (r.has_mipmaps && filter == TextureFilter::kTrilinear) sampler = m.trilinear.id();
     if (r.has_mipmaps && filter == TextureFilter::kAnisotropic) sampler = m.anisotropic.id();
+    if (filter == TextureFilter::kNearest) sampler = m.nearest.id();
     if (!r.has_mipmaps) any_without_mipmaps = true;
     gl.BindTexture(GL_TEXTURE_2D, r.texture);
     gl.BindSampler(0, sampler);
@@ -646,7 +653,9 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
     gl.DrawBuffers(1, color_only);
     blit();
   }
-  if (any_without_mipmaps && filter != TextureFilter::kBilinear) filter = TextureFilter::kBilinear;
+  if (any_without_mipmaps && filter != TextureFilter::kBilinear &&
+      filter != TextureFilter::kNearest)
+    filter = TextureFilter::kBilinear;
   result.stats.filter = filter;
   gl.Finish();
   result.timing.draw_ms = MsSince(t0);

@@ -38,7 +38,9 @@
 // filter blurs even at a 1:1 mapping (one texel spreads over 3x3 pixels, measured), which would
 // cost sharpness in the common case of a novel view close to a source. Where the warp magnifies,
 // every mode is the same bilinear lookup. kBilinear samples exactly as
-// cv::warpPerspective(INTER_LINEAR) does (the exactness test).
+// cv::warpPerspective(INTER_LINEAR) does (the exactness test). kNearest fetches the one texel under
+// the fragment: for label images (the visibility test renders facet ids through the real
+// composition), never for photographs.
 //
 // Output: straight (not premultiplied) alpha, 0 where no triangle covers a pixel; MSAA (4x by
 // default) antialiases triangle edges, so edge pixels get fractional alpha.
@@ -55,12 +57,12 @@
 namespace sv::render {
 
 enum class Composition { kBestQuality, kBlend, kSourcePriority };
-enum class TextureFilter { kAuto, kBilinear, kTrilinear, kAnisotropic };
+enum class TextureFilter { kAuto, kBilinear, kTrilinear, kAnisotropic, kNearest };
 
 // "best" | "blend" | "priority"; throws sv::InputError naming `field` otherwise.
 Composition ParseComposition(const std::string& text, const std::string& field = "composition");
 const char* CompositionName(Composition composition);
-// "auto" | "bilinear" | "trilinear" | "anisotropic".
+// "auto" | "bilinear" | "trilinear" | "anisotropic" | "nearest".
 TextureFilter ParseTextureFilter(const std::string& text, const std::string& field = "filter");
 const char* TextureFilterName(TextureFilter filter);
 

@@ -150,11 +150,7 @@ VisibilityScore ScoreVisibility(const SourcePlan& plan, const SourceTruth& truth
     for (int x = 1; x + 1 < gt.cols; ++x) {
       const int f = gt.at<int>(y, x);
       if (f < 0) continue;
-      bool border = false;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx)
-          border = border || gt.at<int>(y + dy, x + dx) != f;
-      if (border) {
+      if (AtFacetBorder(gt, x, y)) {
         category.at<uchar>(y, x) = 5;
         continue;
       }
@@ -287,6 +283,33 @@ std::optional<NovelVertex> OracleTransfer(const PinholeCamera& a, const Eigen::V
   const Eigen::Vector3d X = Xh.head<3>() / Xh(3);
   if (novel.Depth(X) <= 1e-6) return std::nullopt;
   return NovelVertex{novel.Project(X), true, 0.0};
+}
+
+synth::PinholeCamera BetweenCamera(const std::vector<synth::PinholeCamera>& v) {
+  return synth::InterpolateCameras(v[1], v[2], 0.5);
+}
+synth::PinholeCamera BehindCamera(const std::vector<synth::PinholeCamera>& v) {
+  return synth::MoveCamera(v[1], {0.5, -0.3, -8.0});
+}
+synth::PinholeCamera TurnAwayCamera(const std::vector<synth::PinholeCamera>& v) {
+  return synth::InterpolateCameras(v[0], v[1], 0.8);
+}
+synth::PinholeCamera WideCamera(const std::vector<synth::PinholeCamera>& v) {
+  return synth::InterpolateCameras(v[1], v[2], 1.4);
+}
+synth::PinholeCamera BehindAsideCamera(const std::vector<synth::PinholeCamera>& v) {
+  return synth::MoveCamera(v[1], {5.0, -0.5, -7.0});
+}
+synth::PinholeCamera NearCamera(const std::vector<synth::PinholeCamera>& v) {
+  return synth::MoveCamera(v[1], {0.4, 0.1, 0.3});
+}
+
+bool AtFacetBorder(const cv::Mat& facet_id, int x, int y) {
+  const int f = facet_id.at<int>(y, x);
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx)
+      if (facet_id.at<int>(y + dy, x + dx) != f) return true;
+  return false;
 }
 
 }  // namespace sv::mesh::testing

@@ -11,6 +11,7 @@
 
 #include "core/mesh/plan_builder.h"
 #include "core/mesh/tjunction.h"
+#include "core/synth/cameras.h"
 #include "core/synth/synth.h"
 #include "core/synth/tjunctions.h"
 
@@ -94,5 +95,19 @@ Eigen::Matrix3d TrueFundamental(const synth::PinholeCamera& a, const synth::Pinh
 std::optional<NovelVertex> OracleTransfer(const synth::PinholeCamera& a, const Eigen::Vector2d& x_a,
                                           const synth::PinholeCamera& b, const Eigen::Vector2d& x_b,
                                           const synth::PinholeCamera& novel);
+
+// Novel cameras of the occlusion scenes, from the three arc source cameras `v`.
+synth::PinholeCamera BetweenCamera(const std::vector<synth::PinholeCamera>& v);  // Halfway 1-2.
+synth::PinholeCamera BehindCamera(const std::vector<synth::PinholeCamera>& v);   // Behind view 1.
+// From view 0 (on the left) most of the way to view 1 (in front): the left walls that view 0
+// sees turn away.
+synth::PinholeCamera TurnAwayCamera(const std::vector<synth::PinholeCamera>& v);
+// Strong parallax between the box and the house: the box slides over the wall behind it.
+synth::PinholeCamera WideCamera(const std::vector<synth::PinholeCamera>& v);
+synth::PinholeCamera BehindAsideCamera(const std::vector<synth::PinholeCamera>& v);
+synth::PinholeCamera NearCamera(const std::vector<synth::PinholeCamera>& v);  // Beside view 1.
+
+// Whether pixel (x, y) (not on the image border) touches another facet in its 3x3 neighbourhood.
+bool AtFacetBorder(const cv::Mat& facet_id, int x, int y);
 
 }  // namespace sv::mesh::testing

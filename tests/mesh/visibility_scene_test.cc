@@ -216,34 +216,12 @@ TEST_P(VisibilityScene, LastPaintedIsTheVisibleFacet) {
   }
 }
 
-PinholeCamera Between(const std::vector<PinholeCamera>& v) {
-  return synth::InterpolateCameras(v[1], v[2], 0.5);
-}
-PinholeCamera Behind(const std::vector<PinholeCamera>& v) {
-  return synth::MoveCamera(v[1], {0.5, -0.3, -8.0});
-}
-PinholeCamera TurnAway(const std::vector<PinholeCamera>& v) {
-  // From view 0 (on the left) most of the way to view 1 (in front): the left walls that view 0
-  // sees turn away.
-  return synth::InterpolateCameras(v[0], v[1], 0.8);
-}
-// Strong parallax between the box and the house: the box slides over the wall behind it.
-[[maybe_unused]] PinholeCamera Wide(const std::vector<PinholeCamera>& v) {
-  return synth::InterpolateCameras(v[1], v[2], 1.4);
-}
-[[maybe_unused]] PinholeCamera BehindAside(const std::vector<PinholeCamera>& v) {
-  return synth::MoveCamera(v[1], {5.0, -0.5, -7.0});
-}
-PinholeCamera Near(const std::vector<PinholeCamera>& v) {
-  return synth::MoveCamera(v[1], {0.4, 0.1, 0.3});
-}
-
 #ifndef SV_MESH_WITH_TRANSFER
 // Controls: the check must fail when the order is wrong (the epipole's orientation flipped,
 // which reverses every decision), else it would prove nothing.
 // Wide parallax, where the box slides over the wall: the flipped order must do much worse.
 TEST(VisibilitySceneControl, WrongOrientationFails) {
-  Case c{"control_proper", synth::Preset::kHouseOccluded, 1, 2, Wide};
+  Case c{"control_proper", synth::Preset::kHouseOccluded, 1, 2, testing::WideCamera};
   const Outcome proper = RunCase(c);
   c.name = "control_flipped";
   c.flip_epipole = true;
@@ -258,13 +236,15 @@ TEST(VisibilitySceneControl, WrongOrientationFails) {
 INSTANTIATE_TEST_SUITE_P(
     Scenes, VisibilityScene,
     ::testing::Values(
-        Case{"occluded_between", synth::Preset::kHouseOccluded, 1, 2, Between},
-        Case{"occluded_between_no_tj", synth::Preset::kHouseOccluded, 1, 2, Between, false},
-        Case{"occluded_behind", synth::Preset::kHouseOccluded, 1, 0, Behind},
-        Case{"occluded_behind_oriented", synth::Preset::kHouseOccluded, 1, 0, Behind, true, true},
-        Case{"occluded_turn_away", synth::Preset::kHouseOccluded, 0, 1, TurnAway},
-        Case{"occluded_near", synth::Preset::kHouseOccluded, 1, 2, Near},
-        Case{"house_between", synth::Preset::kHouse, 1, 2, Between}),
+        Case{"occluded_between", synth::Preset::kHouseOccluded, 1, 2, testing::BetweenCamera},
+        Case{"occluded_between_no_tj", synth::Preset::kHouseOccluded, 1, 2, testing::BetweenCamera,
+             false},
+        Case{"occluded_behind", synth::Preset::kHouseOccluded, 1, 0, testing::BehindCamera},
+        Case{"occluded_behind_oriented", synth::Preset::kHouseOccluded, 1, 0, testing::BehindCamera,
+             true, true},
+        Case{"occluded_turn_away", synth::Preset::kHouseOccluded, 0, 1, testing::TurnAwayCamera},
+        Case{"occluded_near", synth::Preset::kHouseOccluded, 1, 2, testing::NearCamera},
+        Case{"house_between", synth::Preset::kHouse, 1, 2, testing::BetweenCamera}),
     [](const ::testing::TestParamInfo<Case>& i) { return i.param.name; });
 // Known limitation, kept visible (run with --gtest_also_run_disabled_tests): with wide parallax
 // the triangles that span a silhouette without a junction (ground or sky between buildings,
@@ -272,29 +252,30 @@ INSTANTIATE_TEST_SUITE_P(
 // planar ones: 97.8% (wide) and 99.3% with one planar triangle culled (behind and aside).
 INSTANTIATE_TEST_SUITE_P(DISABLED_WideParallax, VisibilityScene,
                          ::testing::Values(Case{"occluded_wide", synth::Preset::kHouseOccluded, 1,
-                                                2, Wide},
+                                                2, testing::WideCamera},
                                            Case{"occluded_behind_aside",
-                                                synth::Preset::kHouseOccluded, 1, 2, BehindAside}),
+                                                synth::Preset::kHouseOccluded, 1, 2,
+                                                testing::BehindAsideCamera}),
                          [](const ::testing::TestParamInfo<Case>& i) { return i.param.name; });
 #else
 INSTANTIATE_TEST_SUITE_P(
     TransferEngine, VisibilityScene,
     ::testing::Values(Case{"transfer_occluded_between", synth::Preset::kHouseOccluded, 1, 2,
-                           Between, true, false, true, true, 0.0},
+                           testing::BetweenCamera, true, false, true, true, 0.0},
                       Case{"transfer_occluded_between_noise05", synth::Preset::kHouseOccluded, 1, 2,
-                           Between, true, false, true, true, 0.5},
+                           testing::BetweenCamera, true, false, true, true, 0.5},
                       Case{"transfer_occluded_behind_noise05", synth::Preset::kHouseOccluded, 1, 0,
-                           Behind, true, false, true, true, 0.5},
+                           testing::BehindCamera, true, false, true, true, 0.5},
                       Case{"transfer_occluded_turn_away_noise05", synth::Preset::kHouseOccluded, 0,
-                           1, TurnAway, true, false, true, true, 0.5},
-                      Case{"transfer_occluded_behind", synth::Preset::kHouseOccluded, 1, 0, Behind,
-                           true, false, true, true, 0.0},
+                           1, testing::TurnAwayCamera, true, false, true, true, 0.5},
+                      Case{"transfer_occluded_behind", synth::Preset::kHouseOccluded, 1, 0,
+                           testing::BehindCamera, true, false, true, true, 0.0},
                       Case{"transfer_occluded_turn_away", synth::Preset::kHouseOccluded, 0, 1,
-                           TurnAway, true, false, true, true, 0.0},
+                           testing::TurnAwayCamera, true, false, true, true, 0.0},
                       Case{"transfer_occluded_near_noise05", synth::Preset::kHouseOccluded, 1, 2,
-                           Near, true, false, true, true, 0.5},
-                      Case{"transfer_house_between_noise05", synth::Preset::kHouse, 1, 2, Between,
-                           true, false, true, true, 0.5}),
+                           testing::NearCamera, true, false, true, true, 0.5},
+                      Case{"transfer_house_between_noise05", synth::Preset::kHouse, 1, 2,
+                           testing::BetweenCamera, true, false, true, true, 0.5}),
     [](const ::testing::TestParamInfo<Case>& i) { return i.param.name; });
 #endif
 

@@ -8,3 +8,5 @@ add_dependencies(pipeline_real_data_test sparseview)  # Imports Merton with `spa
 sv_add_test(pipeline_render_cli_test SOURCES render_cli_test.cc
             DEPS sv_synth opencv_imgcodecs nlohmann_json::nlohmann_json)
 add_dependencies(pipeline_render_cli_test sparseview)
+sv_add_test(pipeline_plan_visibility_test SOURCES plan_visibility_test.cc
+            DEPS sv_pipeline sv_synth sv_mesh_testing opencv_imgproc opencv_imgcodecs)

@@ -20,6 +20,7 @@
 #include "core/render/gl_context.h"
 #include "core/scene/scene_io.h"
 #include "core/synth/reference_warp.h"
+#include "tests/render/gl_test_util.h"
 #include "tests/testing/testing.h"
 
 namespace sv {
@@ -171,21 +172,12 @@ MertonRender RenderView1(const std::filesystem::path& dir, const std::vector<std
   return r;
 }
 
-bool HaveGl() {
-  try {
-    render::GlShareGroup::Create();
-    return true;
-  } catch (const render::GlUnavailableError&) {
-    return false;
-  }
-}
-
 // The renderer issue's line: with the scene densified by guided matching among the two source
 // views only (view 1, the one rendered, takes no part), the render beats the single-source oracle
 // of ../shared/data/README.md, 22.9 dB, and covers >= 95% of the hull.
 TEST(MertonRender, View1FromViews0And2BeatsTheSingleSourceOracle) {
   SV_REQUIRE_REAL_DATA(dir, "merton_college");
-  if (!HaveGl()) GTEST_SKIP() << "no GL context";
+  if (!render::testing::GlAvailable()) GTEST_SKIP() << "no GL context";
   const MertonRender r = RenderView1(dir, {"--densify-views", "0,2"});
   std::printf(
       "[merton] densified among views 0 and 2; view 1 from 0 and 2, %zu seeds: grey PSNR %.2f dB "
@@ -204,7 +196,7 @@ TEST(MertonRender, View1FromViews0And2BeatsTheSingleSourceOracle) {
 // 12.0-14.8 dB).
 TEST(MertonRender, UndensifiedSceneBeatsTheNonOracleBaselines) {
   SV_REQUIRE_REAL_DATA(dir, "merton_college");
-  if (!HaveGl()) GTEST_SKIP() << "no GL context";
+  if (!render::testing::GlAvailable()) GTEST_SKIP() << "no GL context";
   const MertonRender r = RenderView1(dir, {});
   std::printf(
       "[merton] as imported; view 1 from 0 and 2, %zu seeds: grey PSNR %.2f dB in the hull, "

@@ -14,6 +14,16 @@
 
 namespace sv::render::testing {
 
+// Whether the default backend gives a context here (tests that need GL skip otherwise).
+inline bool GlAvailable() {
+  try {
+    GlShareGroup::Create();
+    return true;
+  } catch (const GlUnavailableError&) {
+    return false;
+  }
+}
+
 // Names for INSTANTIATE_TEST_SUITE_P.
 inline std::string BackendParamName(const ::testing::TestParamInfo<GlBackend>& info) {
   return GlBackendName(info.param);

@@ -140,6 +140,44 @@ double MaxAbsDiff(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mask) {
 
 // --- Exactness ----------------------------------------------------------------------------------
 
+// Nearest-texel fetches (label images): every interior pixel is one texel of the source, the one
+// under the exact homography's image of the pixel centre (or, where that point is within GL's
+// 1/512 sub-texel precision of a texel border, its neighbour): no blending of two texels.
+TEST_P(RendererTest, NearestFilterFetchesOneTexel) {
+  const QuadScene s = MakeQuadScene();
+  auto textures = SceneTextures::Upload(group, {s.source});
+  Renderer renderer(*context);
+  RenderOptions options;
+  options.filter = TextureFilter::kNearest;
+  options.msaa_samples = 1;
+  const RenderResult r = renderer.Render(s.plan, *textures, options);
+  EXPECT_EQ(r.stats.filter, TextureFilter::kNearest);
+  const cv::Mat interior = QuadMask(s, 2);
+  int checked = 0, exact = 0, blended = 0;
+  for (int y = 0; y < interior.rows; ++y)
+    for (int x = 0; x < interior.cols; ++x) {
+      if (!interior.at<uchar>(y, x)) continue;
+      const Eigen::Vector3d q = s.src_from_dst * Eigen::Vector3d(x, y, 1);
+      const double sx = q.x() / q.z(), sy = q.y() / q.z();
+      const cv::Vec4b px = r.bgra.at<cv::Vec4b>(y, x);
+      bool any = false;
+      for (int dy = -1; dy <= 1 && !any; ++dy)
+        for (int dx = -1; dx <= 1 && !any; ++dx) {
+          const int tx = std::clamp(int(std::lround(sx)) + dx, 0, s.source.cols - 1);
+          const int ty = std::clamp(int(std::lround(sy)) + dy, 0, s.source.rows - 1);
+          const cv::Vec3b t = s.source.at<cv::Vec3b>(ty, tx);
+          const bool same = t[0] == px[0] && t[1] == px[1] && t[2] == px[2];
+          any = same;
+          if (same && dx == 0 && dy == 0) ++exact;
+        }
+      ++checked;
+      blended += any ? 0 : 1;
+    }
+  ASSERT_GT(checked, 20000);
+  EXPECT_EQ(blended, 0);
+  EXPECT_GT(exact, checked * 98 / 100);
+}
+
 TEST_P(RendererTest, PerspectiveQuadMatchesWarpPerspectiveWithinOneGreyLevel) {
   const QuadScene s = MakeQuadScene();
   auto textures = SceneTextures::Upload(group, {s.source});
