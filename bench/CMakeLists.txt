@@ -17,6 +17,6 @@ sv_add_benchmark(sv_mesh_bench SOURCES mesh_bench.cc DEPS sv_mesh)
 
 # The whole request chain (issue 5): per-stage times on real plans (synthetic house, Merton).
 add_executable(sv_pipeline_bench pipeline_bench.cc)
-target_link_libraries(sv_pipeline_bench PRIVATE sv_pipeline sv_synth sv_vgg sv_matching opencv_imgcodecs
+target_link_libraries(sv_pipeline_bench PRIVATE sv_pipeline sv_synth sv_vgg sv_matching
                       CLI11::CLI11 sv_warnings)
 target_compile_definitions(sv_pipeline_bench PRIVATE SV_DEFAULT_DATA_DIR="${SPARSEVIEW_DATA}")

@@ -18,7 +18,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <string>
 #include <thread>
@@ -75,15 +74,13 @@ std::optional<BenchScene> MertonScene(const std::string& data, bool densify) {
   const auto tmp =
       std::filesystem::temp_directory_path() / ("sv_pipeline_bench_" + std::to_string(::getpid()));
   std::filesystem::remove_all(tmp);
-  vgg::ImportedScene imported = vgg::ReadVggDirectory(dir);
+  vgg::ImportOptions import_options;
+  import_options.keep_pixels = densify;
+  vgg::ImportedScene imported = vgg::ReadVggDirectory(dir, import_options);
   if (densify) {
-    for (size_t v = 0; v < imported.scene.views.size(); ++v)
-      imported.scene.views[v].pixels =
-          cv::imread(imported.image_sources[v].string(), cv::IMREAD_GRAYSCALE);
     matching::GuidedMatchingOptions options;
     options.views = {0, 2};
-    matching::DensifyScene(&imported.scene, ComputeSceneGeometry(imported.scene),
-                           imported.unmatched_corners, options);
+    matching::DensifyScene(&imported.scene, imported.unmatched_corners, options);
   }
   WriteSceneDirAtomic(imported.scene, imported.image_sources, tmp, {});
   BenchScene b{densify ? "Merton College I (3 views), densified among 0 and 2"

@@ -4,10 +4,8 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
-#include <opencv2/imgcodecs.hpp>
 
 #include "core/matching/guided_matching.h"
-#include "core/transfer/scene_geometry.h"
 #include "core/util/error.h"
 #include "core/vgg/scene_dir_writer.h"
 #include "core/vgg/vgg_import.h"
@@ -29,13 +27,6 @@ struct ImportVggArgs {
 // Guided matching of every corner into the views that have no match for it (core/matching).
 void Densify(vgg::ImportedScene* imported, const std::vector<int>& views) {
   Scene& scene = imported->scene;
-  for (size_t v = 0; v < scene.views.size(); ++v) {
-    // Decoded and checked by the importer already; read again for the matcher.
-    scene.views[v].pixels = cv::imread(imported->image_sources[v].string(), cv::IMREAD_GRAYSCALE);
-    if (scene.views[v].pixels.empty())
-      throw InputError(imported->image_sources[v].string() + ": cannot decode the image");
-  }
-  const SceneGeometry geometry = ComputeSceneGeometry(scene);
   matching::GuidedMatchingOptions options;
   for (int v : views)
     if (v < 0 || v >= int(scene.views.size()))
@@ -44,7 +35,7 @@ void Densify(vgg::ImportedScene* imported, const std::vector<int>& views) {
                        ")");
   options.views = views;
   const matching::DensifyReport r =
-      matching::DensifyScene(&scene, geometry, imported->unmatched_corners, options);
+      matching::DensifyScene(&scene, imported->unmatched_corners, options);
   std::cout << "densified: " << r.observations_added << " observations added by guided matching "
             << "along epipolar lines (" << r.points_added << " of them new points from unmatched "
             << "corners) in " << FormatValue(std::round(r.ms)) << " ms\n";
@@ -66,9 +57,11 @@ void RunImportVgg(const ImportVggArgs& args) {
   vgg::ImportOptions options;
   options.name = args.name;
   options.snap_tolerance_px = args.snap_tolerance_px;
+  const bool densify = args.densify || !args.densify_views.empty();
+  options.keep_pixels = densify;  // The matcher reads the images the importer decodes anyway.
   vgg::ImportedScene imported = vgg::ReadVggDirectory(args.dir, options);
   std::cout << "imported " << vgg::FormatImportReport(imported.report);
-  if (args.densify || !args.densify_views.empty()) Densify(&imported, args.densify_views);
+  if (densify) Densify(&imported, args.densify_views);
   WriteSceneDirAtomic(imported.scene, imported.image_sources, args.out, write_options);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

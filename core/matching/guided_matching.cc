@@ -260,10 +260,10 @@ nlohmann::json DensifyReport::ToJson() const {
           {"directions", std::move(dirs)}};
 }
 
-DensifyReport DensifyScene(Scene* scene, const SceneGeometry& geometry,
-                           const std::vector<std::vector<ViewPoint>>& unmatched,
+DensifyReport DensifyScene(Scene* scene, const std::vector<std::vector<ViewPoint>>& unmatched,
                            const GuidedMatchingOptions& options) {
   const auto start = SteadyClock::now();
+  const SceneGeometry geometry = ComputeSceneGeometry(*scene);
   DensifyReport report;
   const size_t n = scene->views.size();
   std::vector<cv::Mat> grey(n);
@@ -289,12 +289,12 @@ DensifyReport DensifyScene(Scene* scene, const SceneGeometry& geometry,
     for (const ViewPoint& p : v.points)
       next_id = std::max(next_id, p.id + 1);
 
+  auto taking_part = [&](int v) {
+    return options.views.empty() ||
+           std::find(options.views.begin(), options.views.end(), v) != options.views.end();
+  };
   for (const PairGeometry& pair : geometry.pairs) {
     if (!pair.has_fundamental || pair.degenerate) continue;
-    auto taking_part = [&](int v) {
-      return options.views.empty() ||
-             std::find(options.views.begin(), options.views.end(), v) != options.views.end();
-    };
     if (!taking_part(pair.view_a) || !taking_part(pair.view_b)) continue;
     for (const auto& [from, to] :
          {std::pair{pair.view_a, pair.view_b}, {pair.view_b, pair.view_a}}) {

@@ -90,11 +90,11 @@ struct DensifyReport {
 // Adds the matches to `scene` (observations of existing ids; corners of `unmatched[v]` that find a
 // match become new points with ids above every existing one, observed in their own view and the
 // matched one). `unmatched` is indexed by view (may be empty or shorter: no extra corners);
-// their ids are ignored. Needs decoded images (scene->views[v].pixels); views without them, and
-// pairs without a non-degenerate fundamental matrix in `geometry`, are skipped. Records the
-// report under scene->extra["densified"].
-DensifyReport DensifyScene(Scene* scene, const SceneGeometry& geometry,
-                           const std::vector<std::vector<ViewPoint>>& unmatched,
+// their ids are ignored. Estimates the pair geometry itself (ComputeSceneGeometry: detected
+// points only). Needs decoded images (scene->views[v].pixels); views without them, and pairs
+// without a non-degenerate fundamental matrix, are skipped. Records the report under
+// scene->extra["densified"].
+DensifyReport DensifyScene(Scene* scene, const std::vector<std::vector<ViewPoint>>& unmatched,
                            const GuidedMatchingOptions& options = {});
 
 }  // namespace sv::matching

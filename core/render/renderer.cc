@@ -176,7 +176,7 @@ TextureFilter ParseTextureFilter(const std::string& text, const std::string& fie
   if (text == "anisotropic") return TextureFilter::kAnisotropic;
   if (text == "nearest") return TextureFilter::kNearest;
   throw InputError(field + ": texture filter '" + text +
-                       "' is not one of auto, bilinear, trilinear, anisotropic",
+                       "' is not one of auto, bilinear, trilinear, anisotropic, nearest",
                    field);
 }
 

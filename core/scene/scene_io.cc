@@ -352,12 +352,11 @@ json SceneToJson(const Scene& scene) {
     jv["width"] = v.width;
     jv["height"] = v.height;
     json pts = json::array();
-    for (const auto& p : v.points)
-      if (p.guided) {
-        pts.push_back({{"id", p.id}, {"x", p.x}, {"y", p.y}, {"guided", true}});
-      } else {
-        pts.push_back({{"id", p.id}, {"x", p.x}, {"y", p.y}});
-      }
+    for (const auto& p : v.points) {
+      json jp = {{"id", p.id}, {"x", p.x}, {"y", p.y}};
+      if (p.guided) jp["guided"] = true;  // Detected points keep the plain v1 form.
+      pts.push_back(std::move(jp));
+    }
     jv["points"] = std::move(pts);
     json edges = json::array();
     for (const auto& e : v.edges)

@@ -41,19 +41,12 @@ void ComputePair(const Scene& scene, const std::vector<ViewFrame>& frames,
   // that placed them: they would only pull the fit towards itself and shrink the noise estimate
   // (which then calls detected points outliers). The geometry is estimated on the other points
   // (listed first below); guided ones join the final reconstruction only.
-  std::stable_partition(pg->points.begin(), pg->points.end(), [&](const PairPoint& p) {
-    return !va.points[p.index_a].guided && !vb.points[p.index_b].guided;
-  });
-  const size_t n_all = pg->points.size();
-  const size_t n = static_cast<size_t>(
-      std::count_if(pg->points.begin(), pg->points.end(), [&](const PairPoint& p) {
+  const auto detected_end =
+      std::stable_partition(pg->points.begin(), pg->points.end(), [&](const PairPoint& p) {
         return !va.points[p.index_a].guided && !vb.points[p.index_b].guided;
-      }));
-  if (n < static_cast<size_t>(opt.min_shared_points)) {
-    std::sort(pg->points.begin(), pg->points.end(),
-              [](const PairPoint& x, const PairPoint& y) { return x.id < y.id; });
-    return;
-  }
+      });
+  const size_t n_all = pg->points.size();
+  const size_t n = static_cast<size_t>(detected_end - pg->points.begin());
   std::vector<Eigen::Vector2d> xa(n_all), xb(n_all);
   for (size_t i = 0; i < n_all; ++i) {
     xa[i] = {va.points[pg->points[i].index_a].x, va.points[pg->points[i].index_a].y};
@@ -76,6 +69,10 @@ void ComputePair(const Scene& scene, const std::vector<ViewFrame>& frames,
     apply(pg->X);
     apply(pg->X_covariance);
   };
+  if (n < static_cast<size_t>(opt.min_shared_points)) {
+    restore_order();
+    return;
+  }
   const std::span<const Eigen::Vector2d> xa_est(xa.data(), n), xb_est(xb.data(), n);
   char buf[256];
   const auto F0 = EstimateFundamental8Point(xa_est, xb_est);

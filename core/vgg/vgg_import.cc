@@ -127,7 +127,8 @@ bool JpegLooksComplete(const std::string& bytes) {
 }
 
 // Decodes `path` fully (as LoadScene will) and returns its size; throws InputError otherwise.
-cv::Size CheckImage(const fs::path& path, size_t view, long long max_pixels) {
+// Returns the decoded image (BGR).
+cv::Mat CheckImage(const fs::path& path, size_t view, long long max_pixels) {
   const std::string where = path.string() + " (image of view " + std::to_string(view) + ")";
   int w = 0, h = 0;
   if (!ReadImageSize(path, &w, &h))
@@ -159,7 +160,7 @@ cv::Size CheckImage(const fs::path& path, size_t view, long long max_pixels) {
     throw InputError(where + ": header says " + std::to_string(w) + "x" + std::to_string(h) +
                      " but it decodes to " + std::to_string(img.cols) + "x" +
                      std::to_string(img.rows));
-  return {w, h};
+  return img;
 }
 
 struct ViewFiles {
@@ -340,7 +341,9 @@ ImportedScene ReadVggDirectory(const fs::path& dir, const ImportOptions& options
   report.views.resize(n);
   for (size_t v = 0; v < n; ++v) {
     corners[v] = ReadNumberTable(views[v].corners, 2, "x y");
-    const cv::Size size = CheckImage(views[v].image, v, options.max_image_pixels);
+    cv::Mat pixels = CheckImage(views[v].image, v, options.max_image_pixels);
+    const cv::Size size = pixels.size();
+    if (options.keep_pixels) scene.views[v].pixels = std::move(pixels);
     const double tol = kPointOutsideTolerancePx;
     const double lo = -0.5 - tol, xmax = size.width - 0.5 + tol, ymax = size.height - 0.5 + tol;
     for (size_t r = 0; r < corners[v].rows.size(); ++r) {

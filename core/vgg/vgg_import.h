@@ -42,6 +42,9 @@ struct ImportOptions {
   std::string name;  // Scene name; empty = the directory's name.
   double snap_tolerance_px = kDefaultSnapTolerancePx;
   long long max_image_pixels = 100'000'000;  // Same limit as LoadSceneOptions.
+  // Keep the images decoded for validation in Scene::views[v].pixels (guided matching needs
+  // them); otherwise they are dropped after the check.
+  bool keep_pixels = false;
 };
 
 struct LineSegment {

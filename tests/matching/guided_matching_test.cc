@@ -8,7 +8,6 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
-#include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <set>
 
@@ -51,7 +50,7 @@ TEST(GuidedMatching, FindsRemovedObservationsAccurately) {
   const SceneGeometry before = ComputeSceneGeometry(scene);
   matching::GuidedMatchingOptions options;
   options.views = {0, 1};
-  const matching::DensifyReport report = matching::DensifyScene(&scene, before, {}, options);
+  const matching::DensifyReport report = matching::DensifyScene(&scene, {}, options);
 
   std::printf("[guided] %s\n", report.ToJson().dump().c_str());
   // Every guided observation, in either view, against the truth of that view.
@@ -120,16 +119,15 @@ TEST(GuidedMatching, FindsRemovedObservationsAccurately) {
 
 TEST(GuidedMatching, MertonMatchesLandWhereTheTrueCamerasProjectThem) {
   SV_REQUIRE_REAL_DATA(dir, "merton_college");
-  vgg::ImportedScene imported = vgg::ReadVggDirectory(dir);
+  vgg::ImportOptions import_options;
+  import_options.keep_pixels = true;
+  vgg::ImportedScene imported = vgg::ReadVggDirectory(dir, import_options);
   Scene& scene = imported.scene;
-  for (size_t v = 0; v < scene.views.size(); ++v)
-    scene.views[v].pixels = cv::imread(imported.image_sources[v].string(), cv::IMREAD_GRAYSCALE);
   const Scene original = scene;
-  const SceneGeometry geometry = ComputeSceneGeometry(scene);
   matching::GuidedMatchingOptions options;
   options.views = {0, 2};
   const matching::DensifyReport report =
-      matching::DensifyScene(&scene, geometry, imported.unmatched_corners, options);
+      matching::DensifyScene(&scene, imported.unmatched_corners, options);
   const eval::VggEvaluationSet truth = eval::LoadVggEvaluationSet(dir);
 
   // Observations of existing points: the point triangulated with the TRUE cameras from where it

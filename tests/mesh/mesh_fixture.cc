@@ -304,6 +304,17 @@ synth::PinholeCamera NearCamera(const std::vector<synth::PinholeCamera>& v) {
   return synth::MoveCamera(v[1], {0.4, 0.1, 0.3});
 }
 
+synth::SynthOptions OcclusionSceneOptions(synth::Preset preset, const NovelCameraFn& novel,
+                                          double noise_px) {
+  synth::SynthOptions o;
+  o.preset = preset;
+  o.view.render.supersample = 1;
+  o.default_novel_views = false;
+  o.view.noise_sigma_px = noise_px;
+  o.novel = {{"novel", novel(synth::ArcCameras(o.path, synth::MakeWorld(preset).look_at))}};
+  return o;
+}
+
 bool AtFacetBorder(const cv::Mat& facet_id, int x, int y) {
   const int f = facet_id.at<int>(y, x);
   for (int dy = -1; dy <= 1; ++dy)

@@ -3,6 +3,7 @@
 // and the per-pixel visibility check of the render plan against the true facet-id buffer.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -106,6 +107,13 @@ synth::PinholeCamera TurnAwayCamera(const std::vector<synth::PinholeCamera>& v);
 synth::PinholeCamera WideCamera(const std::vector<synth::PinholeCamera>& v);
 synth::PinholeCamera BehindAsideCamera(const std::vector<synth::PinholeCamera>& v);
 synth::PinholeCamera NearCamera(const std::vector<synth::PinholeCamera>& v);  // Beside view 1.
+
+// The occlusion scenes: `preset` seen by the default arc of source cameras, one novel camera
+// made from them (one of the functions above), this noise on every exported point, no
+// supersampling (facet-id and depth buffers are exact per pixel).
+using NovelCameraFn = std::function<synth::PinholeCamera(const std::vector<synth::PinholeCamera>&)>;
+synth::SynthOptions OcclusionSceneOptions(synth::Preset preset, const NovelCameraFn& novel,
+                                          double noise_px);
 
 // Whether pixel (x, y) (not on the image border) touches another facet in its 3x3 neighbourhood.
 bool AtFacetBorder(const cv::Mat& facet_id, int x, int y);

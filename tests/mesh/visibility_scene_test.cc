@@ -27,7 +27,7 @@ struct Case {
   synth::Preset preset;
   int src;    // Source view rendered from.
   int other;  // Second source view (T-junction detection).
-  std::function<PinholeCamera(const std::vector<PinholeCamera>&)> novel;
+  testing::NovelCameraFn novel;
   bool tjunctions = true;
   bool use_oriented_estimate = false;  // Orient the epipole from F and correspondences.
   bool exclude_background = true;      // Declare the background triangles excluded.
@@ -47,14 +47,8 @@ struct Outcome {
 };
 
 Outcome RunCase(const Case& c) {
-  synth::SynthOptions o;
-  o.preset = c.preset;
-  o.view.render.supersample = 1;
-  o.default_novel_views = false;
-  o.view.noise_sigma_px = c.noise_px;
-  const auto sources = synth::ArcCameras(o.path, synth::MakeWorld(c.preset).look_at);
-  o.novel = {{"novel", c.novel(sources)}};
-  synth::SynthScene synth = synth::Synthesize(o);
+  synth::SynthScene synth =
+      synth::Synthesize(testing::OcclusionSceneOptions(c.preset, c.novel, c.noise_px));
   Scene scene = synth::ToScene(synth);
   int added = 0;
   if (c.tjunctions) added = testing::AddTJunctions(&synth, &scene)[c.src];

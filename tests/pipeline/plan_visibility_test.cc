@@ -35,7 +35,7 @@ using synth::PinholeCamera;
 struct Case {
   std::string name;
   synth::Preset preset;
-  std::function<PinholeCamera(const std::vector<PinholeCamera>&)> novel;
+  mesh::testing::NovelCameraFn novel;
   double noise_px = 0.0;
 };
 
@@ -55,14 +55,8 @@ cv::Mat LabelImage(const cv::Mat& facet_id) {
 }
 
 Score RunCase(const Case& c) {
-  synth::SynthOptions o;
-  o.preset = c.preset;
-  o.view.render.supersample = 1;
-  o.default_novel_views = false;
-  o.view.noise_sigma_px = c.noise_px;
+  synth::SynthOptions o = mesh::testing::OcclusionSceneOptions(c.preset, c.novel, c.noise_px);
   o.mark_tjunctions = true;
-  const auto sources = synth::ArcCameras(o.path, synth::MakeWorld(c.preset).look_at);
-  o.novel = {{"novel", c.novel(sources)}};
   const synth::SynthScene synth = synth::Synthesize(o);
   Scene scene = synth::ToScene(synth);
   for (size_t v = 0; v < scene.views.size(); ++v) {
