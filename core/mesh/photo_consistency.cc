@@ -29,55 +29,57 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
                                              const std::vector<ConsistencyPartner>& partners,
                                              const ConsistencyOptions& options) {
   TriangleConsistency out;
-  out.weight.assign(tess.triangles.size(), 1.0f);
+  const size_t num_tri = tess.triangles.size();
+  out.weight.assign(num_tri, 1.0f);
+  out.plane.resize(num_tri);
+  out.moved_corners.assign(num_tri, 0);
+  for (size_t t = 0; t < num_tri; ++t)
+    out.plane[t] = int(t);
   if (grey_v.empty() || grey_v.type() != CV_8U) return out;
-  struct Epi {
-    Eigen::Vector3d in_v, in_w;
-    Eigen::Matrix3d F_v_from_w;
-  };
-  std::vector<Epi> epi;
-  for (const auto& p : partners)
-    epi.push_back(
-        {NovelCentreInSrc(p.F_w_from_v), SrcCentreInNovel(p.F_w_from_v), p.F_w_from_v.transpose()});
-  std::vector<double> a, b;
-  for (size_t t = 0; t < tess.triangles.size(); ++t) {
-    const auto& tri = tess.triangles[t];
-    std::array<Eigen::Vector2d, 3> xv;
-    for (int k = 0; k < 3; ++k)
-      xv[k] = tess.vertices[size_t(tri.v[k])].x_in_src;
-    const double area = 0.5 * std::abs(Orient2d(xv[0], xv[1], xv[2]));
-    // Barycentric grid with about max_samples points strictly inside (0.5 px step at least).
-    const int n =
-        std::clamp(int(std::sqrt(2.0 * std::min<double>(options.max_samples, area))), 2, 64);
-    double best = -1.0;
-    for (size_t p = 0; p < partners.size(); ++p) {
-      const auto& part = partners[p];
-      if (part.grey.empty()) continue;
-      std::array<Eigen::Vector2d, 3> xw;
+  // Per partner and triangle: the homography of the triangle's plane from this view into the
+  // partner (nullopt where the partner does not see its three corners, or degenerate).
+  std::vector<std::vector<std::optional<Eigen::Matrix3d>>> w_from_v(partners.size());
+  for (size_t p = 0; p < partners.size(); ++p) {
+    const auto& part = partners[p];
+    w_from_v[p].resize(num_tri);
+    if (part.grey.empty()) continue;
+    const Eigen::Vector3d e_in_v = NovelCentreInSrc(part.F_w_from_v);
+    const Eigen::Vector3d e_in_w = SrcCentreInNovel(part.F_w_from_v);
+    const Eigen::Matrix3d F_v_from_w = part.F_w_from_v.transpose();
+    for (size_t t = 0; t < num_tri; ++t) {
+      const auto& tri = tess.triangles[t];
+      std::array<Eigen::Vector2d, 3> xv, xw;
       bool all = true;
       for (int k = 0; k < 3 && all; ++k) {
         const auto& x = part.x_in_w[size_t(tri.v[k])];
         all = x.has_value();
-        if (all) xw[k] = *x;
+        if (all) xw[k] = *x, xv[k] = tess.vertices[size_t(tri.v[k])].x_in_src;
       }
       if (!all) continue;
       // w_from_v: "dst" = this view, "src" = the partner (triangle_homography.h).
-      const auto H = TriangleSrcFromDst(xv, xw, epi[p].in_v, epi[p].in_w, &epi[p].F_v_from_w);
-      if (!H) continue;
+      if (const auto H = TriangleSrcFromDst(xv, xw, e_in_v, e_in_w, &F_v_from_w))
+        w_from_v[p][t] = H->src_from_dst;
+    }
+  }
+  std::vector<Eigen::Vector2d> xs;
+  std::vector<double> gv, a, b;
+  // Consistency of triangle t's samples under plane c's homographies, best over the partners;
+  // -1 when no partner compares enough samples. `which`: the best partner.
+  const auto score = [&](int c, size_t* which = nullptr) {
+    double best = -1.0;
+    for (size_t p = 0; p < partners.size(); ++p) {
+      if (!w_from_v[p][size_t(c)]) continue;
+      const Eigen::Matrix3d& H = *w_from_v[p][size_t(c)];
       a.clear();
       b.clear();
-      for (int i = 1; i < n; ++i)
-        for (int j = 1; i + j < n; ++j) {
-          const double u = double(i) / n, w = double(j) / n;
-          const Eigen::Vector2d x = xv[0] + u * (xv[1] - xv[0]) + w * (xv[2] - xv[0]);
-          const Eigen::Vector3d y = H->src_from_dst * x.homogeneous();
-          if (!(y.z() > 0)) continue;
-          const auto gv = Sample(grey_v, x.x(), x.y());
-          const auto gw = Sample(part.grey, y.x() / y.z(), y.y() / y.z());
-          if (!gv || !gw) continue;
-          a.push_back(*gv);
-          b.push_back(*gw);
-        }
+      for (size_t i = 0; i < xs.size(); ++i) {
+        const Eigen::Vector3d y = H * xs[i].homogeneous();
+        if (!(y.z() > 0)) continue;
+        const auto gw = Sample(partners[p].grey, y.x() / y.z(), y.y() / y.z());
+        if (!gw) continue;
+        a.push_back(gv[i]);
+        b.push_back(*gw);
+      }
       if (int(a.size()) < options.min_samples) continue;
       double ma = 0, mb = 0;
       for (size_t i = 0; i < a.size(); ++i)
@@ -88,7 +90,74 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
       for (size_t i = 0; i < a.size(); ++i)
         d += std::abs((a[i] - ma) - (b[i] - mb));
       d /= double(a.size());
-      best = std::max(best, std::exp(-(d / options.tau_grey) * (d / options.tau_grey)));
+      const double consistency = std::exp(-(d / options.tau_grey) * (d / options.tau_grey));
+      if (consistency > best) {
+        best = consistency;
+        if (which) *which = p;
+      }
+    }
+    return best;
+  };
+  std::vector<int> candidates;
+  for (size_t t = 0; t < num_tri; ++t) {
+    const auto& tri = tess.triangles[t];
+    std::array<Eigen::Vector2d, 3> xv;
+    for (int k = 0; k < 3; ++k)
+      xv[k] = tess.vertices[size_t(tri.v[k])].x_in_src;
+    const double area = 0.5 * std::abs(Orient2d(xv[0], xv[1], xv[2]));
+    // Barycentric grid with about max_samples points strictly inside (0.5 px step at least).
+    const int n =
+        std::clamp(int(std::sqrt(2.0 * std::min<double>(options.max_samples, area))), 2, 64);
+    xs.clear();
+    gv.clear();
+    for (int i = 1; i < n; ++i)
+      for (int j = 1; i + j < n; ++j) {
+        const double u = double(i) / n, w = double(j) / n;
+        const Eigen::Vector2d x = xv[0] + u * (xv[1] - xv[0]) + w * (xv[2] - xv[0]);
+        if (const auto g = Sample(grey_v, x.x(), x.y())) {
+          xs.push_back(x);
+          gv.push_back(*g);
+        }
+      }
+    double best = score(int(t));
+    // Only a triangle compared somewhere can be found inconsistent (one no partner sees all of
+    // keeps its plane: nothing says it is wrong).
+    if (options.select_planes && best >= 0 && best < options.replan_below) {
+      // Every triangle sharing a corner with t (its edge neighbours among them).
+      candidates.clear();
+      for (int k = 0; k < 3; ++k)
+        for (int j = tess.vertex_triangle_begin[size_t(tri.v[k])];
+             j < tess.vertex_triangle_begin[size_t(tri.v[k]) + 1]; ++j)
+          if (const int c = tess.vertex_triangles[size_t(j)]; c != int(t)) candidates.push_back(c);
+      std::sort(candidates.begin(), candidates.end());
+      candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+      double best_other = -1.0;
+      int best_c = -1;
+      size_t best_p = 0;
+      for (const int c : candidates) {
+        size_t p = 0;
+        const double s = score(c, &p);
+        if (s < options.replan_min) continue;
+        if (s > best_other) best_other = s, best_c = c, best_p = p;
+      }
+      if (best_c >= 0) {
+        out.plane[t] = best_c;
+        const auto& ct = tess.triangles[size_t(best_c)];
+        const ConsistencyPartner& part = partners[best_p];
+        const Eigen::Matrix3d& H = *w_from_v[best_p][size_t(best_c)];
+        const double tol =
+            std::max(options.on_plane_min_px, options.on_plane_sigmas * part.sigma_px);
+        for (int k = 0; k < 3; ++k) {
+          const int v = tri.v[k];
+          if (v == ct.v[0] || v == ct.v[1] || v == ct.v[2]) continue;
+          const auto& x_w = part.x_in_w[size_t(v)];
+          const Eigen::Vector3d y = H * tess.vertices[size_t(v)].x_in_src.homogeneous();
+          if (!x_w || !(y.z() > 0) || (y.hnormalized() - *x_w).norm() > tol)
+            out.moved_corners[t] |= std::uint8_t(1u << k);
+        }
+        best = best_other;
+        ++out.replanned;
+      }
     }
     if (best < 0) continue;
     ++out.scored;

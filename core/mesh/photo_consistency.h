@@ -10,9 +10,23 @@
 // the partner views. The renderer's source choice multiplies its quality by this weight, so
 // where another source has a consistent triangle it wins; an inconsistent one still fills pixels
 // nothing else covers. Computed once per mesh (scene load), about a microsecond per sample.
+//
+// Plane selection: a triangle spanning a discontinuity shows, for most of its pixels, one of the
+// surfaces its corners lie on (the ground, between a ground corner and a roof corner), and that
+// surface is the plane of a neighbouring triangle. So a triangle whose own plane is clearly
+// inconsistent (below `replan_below`) is scored again under the plane of every triangle that
+// shares a corner with it, and takes the best one when that is clearly consistent (at least
+// `replan_min`): the plan then draws it with that plane (TriangleConsistency::plane), its pixels
+// land where that surface puts them (its corners on that plane stay where they are, the others
+// move to where the plane's homography takes them), and it is not culled for the turn of a virtual
+// plane. Both bounds are strict on purpose: with 0.5 px corner noise a planar triangle's own score
+// drops and a wrong neighbour plane can score 0.8 on weak texture (measured: looser bounds, 0.5 /
+// 0.8, cost the 0.5 px synthetic render 7 dB); on Merton no triangle meets them (real images rarely
+// reach 0.95), so it renders as before.
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <vector>
@@ -27,6 +41,7 @@ struct ConsistencyPartner {
   // (nullopt where w does not see the point, or for crossing vertices).
   Eigen::Matrix3d F_w_from_v = Eigen::Matrix3d::Zero();
   std::vector<std::optional<Eigen::Vector2d>> x_in_w;
+  double sigma_px = 1.0;  // Corner noise of the pair (its residual sigma).
 };
 
 struct ConsistencyOptions {
@@ -34,12 +49,27 @@ struct ConsistencyOptions {
   int max_samples = 256;       // Per triangle (a barycentric grid).
   int min_samples = 12;        // Fewer inside both images: the triangle is not scored.
   double floor_weight = 0.05;  // Weight of a fully inconsistent triangle (still fills gaps).
+  bool select_planes = true;
+  double replan_below = 0.3;  // Own consistency below which neighbours' planes are tried ...
+  double replan_min = 0.95;   // ... and the best one is taken when it reaches this.
+  // A corner of a replanned triangle lies on the chosen plane when that plane's homography takes
+  // it to its match in the partner within max(on_plane_min_px, on_plane_sigmas * sigma_px).
+  double on_plane_sigmas = 4.0;
+  double on_plane_min_px = 1.5;
 };
 
 struct TriangleConsistency {
   std::vector<float> weight;  // Per triangle, in [floor_weight, 1]; 1 when not scored.
-  int scored = 0;             // Triangles compared in at least one partner view.
-  int inconsistent = 0;       // Scored triangles with weight below 0.5.
+  // Per triangle: the triangle whose plane (its three corners plus the epipoles) it is drawn
+  // with; itself unless plane selection chose a neighbour's. Empty = every triangle its own.
+  std::vector<int> plane;
+  // Per triangle, bit k: corner k is off that plane and is placed by its homography; the other
+  // corners keep their own novel positions (shared with the neighbours: no cracks). 0 for a
+  // triangle drawn with its own plane.
+  std::vector<std::uint8_t> moved_corners;
+  int scored = 0;        // Triangles compared in at least one partner view.
+  int inconsistent = 0;  // Scored triangles with weight below 0.5 (after plane selection).
+  int replanned = 0;     // Triangles drawn with a neighbour's plane.
 };
 
 // `grey_v`: the source view's image (CV_8U).

@@ -183,11 +183,48 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
   }
   // Corners per triangle, with overrides.
   std::vector<std::array<NovelVertex, 3>> corners(num_tri);
+  std::vector<char> replanned(num_tri, 0);
   for (size_t t = 0; t < num_tri; ++t)
     for (int k = 0; k < 3; ++k)
       corners[t][k] = novel[tess.triangles[t].v[k]];
-  for (const auto& o : request.overrides)
+  std::vector<char> overridden(num_tri, 0);
+  for (const auto& o : request.overrides) {
     corners[o.triangle][o.corner] = o.x;
+    overridden[o.triangle] = 1;
+  }
+  // Triangles drawn with a neighbour's plane: their corners off it go where that plane's
+  // homography takes their source positions (w > 0: on the same side of infinity as the
+  // neighbour's own corners); corners on it keep their positions.
+  const Eigen::Matrix3d* F = request.F_novel_from_src ? &*request.F_novel_from_src : nullptr;
+  const TriangleConsistency* tc = request.consistency;
+  if (tc != nullptr && tc->plane.size() == num_tri && tc->moved_corners.size() == num_tri) {
+    for (size_t t = 0; t < num_tri; ++t) {
+      const int c = tc->plane[t];
+      if (c == int(t) || c < 0 || overridden[t] || overridden[size_t(c)]) continue;
+      const auto& nc = corners[size_t(c)];
+      if (!(nc[0].valid && nc[1].valid && nc[2].valid)) continue;
+      std::array<Eigen::Vector2d, 3> dst, src;
+      for (int k = 0; k < 3; ++k) {
+        dst[k] = nc[k].x;
+        src[k] = tess.vertices[tess.triangles[size_t(c)].v[k]].x_in_src;
+      }
+      const auto H = TriangleSrcFromDst(dst, src, request.epipoles.src_centre_in_novel,
+                                        request.epipoles.novel_centre_in_src, F);
+      if (!H) continue;
+      const Eigen::Matrix3d dst_from_src = H->src_from_dst.inverse();
+      const double sigma = std::max({nc[0].sigma, nc[1].sigma, nc[2].sigma});
+      std::array<NovelVertex, 3> placed = corners[t];
+      bool ok = true;
+      for (int k = 0; k < 3 && ok; ++k) {
+        if (!(tc->moved_corners[t] >> k & 1u) && placed[k].valid) continue;
+        const Eigen::Vector3d x =
+            dst_from_src * tess.vertices[tess.triangles[t].v[k]].x_in_src.homogeneous();
+        ok = x.z() > 0 && x.allFinite();
+        if (ok) placed[k] = {x.hnormalized(), true, sigma};
+      }
+      if (ok) corners[t] = placed, replanned[t] = 1;
+    }
+  }
 
   // Order all triangles (culled ones keep their place in the graph, so that order still flows
   // through them), then emit the drawable ones.
@@ -201,7 +238,6 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
       VisibilityCompatibleOrder(*graph, request.epipoles.novel_centre_in_src);
   counts->order_cycles_broken += order.cycles_broken;
 
-  const Eigen::Matrix3d* F = request.F_novel_from_src ? &*request.F_novel_from_src : nullptr;
   for (int t : order.order) {
     const auto& c = corners[t];
     if (!(c[0].valid && c[1].valid && c[2].valid)) {
@@ -242,10 +278,11 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
       pt.src_from_dst = AffineSrcFromDst(pt);
     pt.source_triangle = t;
     pt.quality = float(TriangleQuality(pt, (c[0].sigma + c[1].sigma + c[2].sigma) / 3.0));
-    if (request.triangle_weight) pt.quality *= (*request.triangle_weight)[size_t(t)];
+    if (tc != nullptr && tc->weight.size() == num_tri) pt.quality *= tc->weight[size_t(t)];
     pt.quality *= request.source_weight;
     plan.triangles.push_back(pt);
     ++counts->drawn;
+    counts->replanned += replanned[size_t(t)];
   }
   return plan;
 }

@@ -8,7 +8,9 @@
 // Corner positions: per tessellation vertex (transferred scene points); crossing vertices are
 // placed at the crossing of their two edges' novel images (exact for edges crossing on one
 // plane, the apparent crossing otherwise); T-junctions override the corners of the triangles
-// around them (tjunction.h).
+// around them (tjunction.h). A triangle that photo-consistency gave a neighbour's plane has its
+// corners off that plane placed by the plane's homography (the neighbour's three novel corners
+// plus the epipoles); see photo_consistency.h.
 //
 // Quality (TriangleQuality) = (s2 / s1) * min(1, s2) / (1 + mean corner sigma in px), s1 >= s2
 // the singular values of the warp's Jacobian d(src)/d(dst) at the triangle's centroid: 1 for a
@@ -26,6 +28,7 @@
 #include <vector>
 
 #include "core/mesh/oriented_epipole.h"
+#include "core/mesh/photo_consistency.h"
 #include "core/mesh/tessellation.h"
 #include "core/mesh/tjunction.h"
 #include "core/mesh/visibility_order.h"
@@ -54,9 +57,11 @@ struct SourceRequest {
   std::vector<NovelVertex> novel;                   // Index-aligned with tess->vertices.
   std::vector<CornerOverride> overrides;
   int tjunctions = 0;  // Reported in the counts.
-  // Optional per-triangle factor of the quality (photo_consistency.h), index-aligned with
-  // tess->triangles.
-  const std::vector<float>* triangle_weight = nullptr;
+  // Optional, index-aligned with tess->triangles (photo_consistency.h): each triangle's weight
+  // multiplies its quality, and a triangle that plane selection gave a neighbour's plane has its
+  // corners off that plane placed by that plane's homography (unless a T-junction overrides a
+  // corner of it).
+  const TriangleConsistency* consistency = nullptr;
   float source_weight = 1.0f;  // Factor of every triangle's quality (the pipeline's source prior).
 };
 

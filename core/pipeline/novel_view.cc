@@ -121,6 +121,7 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
       if (!F_w_from_v) continue;
       mesh::ConsistencyPartner p;
       p.grey = grey(w);
+      if (const PairGeometry* g = geometry.FindPair(view, w)) p.sigma_px = g->sigma_px;
       p.F_w_from_v = *F_w_from_v;
       p.x_in_w.resize(m->tess.vertices.size());
       const SceneView& sw = scene.views[size_t(w)];
@@ -234,7 +235,7 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
     req.view = v;
     req.tess = &m.tess;
     req.graph = &m.graph;
-    req.triangle_weight = &m.consistency.weight;
+    req.consistency = &m.consistency;
     req.F_novel_from_src = link.F_novel_from_src;
     req.novel = mesh::NovelVerticesById(*req.tess, by_id);
 
@@ -361,6 +362,7 @@ nlohmann::json TriangleCountsToJson(const TriangleCounts& c) {
           {"tjunctions", c.tjunctions},
           {"order_cycles_broken", c.order_cycles_broken},
           {"degenerate_dropped", c.degenerate_dropped},
+          {"replanned", c.replanned},
           {"invalid", c.invalid}};
 }
 

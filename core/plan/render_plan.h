@@ -35,6 +35,9 @@ struct TriangleCounts {
   int tjunctions = 0;
   int order_cycles_broken = 0;
   int degenerate_dropped = 0;
+  // Drawn with a neighbour's plane (photo-consistency's plane selection: a triangle spanning a
+  // depth discontinuity drawn as the surface most of it shows).
+  int replanned = 0;
   // Not drawable: a corner that could not be placed in the novel view, or a triangle whose
   // homography is degenerate or would send part of it through infinity.
   int invalid = 0;

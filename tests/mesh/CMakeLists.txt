@@ -8,3 +8,4 @@ sv_add_test(mesh_visibility_scene_test SOURCES visibility_scene_test.cc DEPS sv_
 sv_add_test(mesh_visibility_transfer_test SOURCES visibility_scene_test.cc DEPS sv_mesh_testing sv_transfer)
 target_compile_definitions(mesh_visibility_transfer_test PRIVATE SV_MESH_WITH_TRANSFER)
 sv_add_test(mesh_plan_quality_test SOURCES plan_quality_test.cc DEPS sv_mesh)
+sv_add_test(mesh_photo_consistency_test SOURCES photo_consistency_test.cc DEPS sv_mesh_testing)

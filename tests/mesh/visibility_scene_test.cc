@@ -240,10 +240,15 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"occluded_near", synth::Preset::kHouseOccluded, 1, 2, testing::NearCamera},
         Case{"house_between", synth::Preset::kHouse, 1, 2, testing::BetweenCamera}),
     [](const ::testing::TestParamInfo<Case>& i) { return i.param.name; });
-// Known limitation, kept visible (run with --gtest_also_run_disabled_tests): with wide parallax
-// the triangles that span a silhouette without a junction (ground or sky between buildings,
-// triangulated with corners of two surfaces) are warped by a virtual plane and drawn over
-// planar ones: 97.8% (wide) and 99.3% with one planar triangle culled (behind and aside).
+// Known limitation of ONE source, kept visible (run with --gtest_also_run_disabled_tests): with
+// wide parallax the triangles that span a silhouette without a junction (ground or sky between
+// buildings, triangulated with corners of two surfaces) are warped by a virtual plane and drawn
+// over planar ones: 97.8% (wide) and 99.3% with one planar triangle culled (behind and aside).
+// The pipeline's plane selection (photo_consistency.h) is left out here on purpose: it draws such
+// a triangle with the surface most of it shows and so opens the gap behind the silhouette, which
+// other sources fill; with one source it trades wrong pixels for holes (measured: between
+// 99.3 -> 98.9%). The whole plan, every source through the renderer, holds >= 99% on these
+// scenes too (tests/pipeline/plan_visibility_test.cc).
 INSTANTIATE_TEST_SUITE_P(DISABLED_WideParallax, VisibilityScene,
                          ::testing::Values(Case{"occluded_wide", synth::Preset::kHouseOccluded, 1,
                                                 2, testing::WideCamera},
