@@ -146,8 +146,8 @@ int main(int argc, char** argv) {
       std::snprintf(
           line, sizeof line,
           "- %s: decoded images %.1f MB, GL textures %.1f MB (with mipmaps), "
-          "precomputation %.1f ms at load (pair geometry %.1f, tessellations, order graphs "
-          "and T-junctions %.1f)",
+          "precomputation %.1f ms at load (pair geometry %.1f, tessellations, order graphs, "
+          "T-junctions and photo-consistency %.1f)",
           b.name.c_str(), double(cpu) / 1e6, double(textures->gl_bytes()) / 1e6, pre_ms,
           pre.geometry_ms, pre.mesh_ms);
       memory_lines.push_back(line);

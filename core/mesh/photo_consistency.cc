@@ -64,15 +64,16 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
   std::vector<Eigen::Vector2d> xs;
   std::vector<double> gv, a, b;
   // Consistency of triangle t's samples under plane c's homographies, best over the partners;
-  // -1 when no partner compares enough samples. `which`: the best partner.
-  const auto score = [&](int c, size_t* which = nullptr) {
+  // -1 when no partner compares enough samples. `which`: the best partner. `stride` > 1 scores
+  // every stride-th sample only (a quick first look).
+  const auto score = [&](int c, size_t* which = nullptr, size_t stride = 1) {
     double best = -1.0;
     for (size_t p = 0; p < partners.size(); ++p) {
       if (!w_from_v[p][size_t(c)]) continue;
       const Eigen::Matrix3d& H = *w_from_v[p][size_t(c)];
       a.clear();
       b.clear();
-      for (size_t i = 0; i < xs.size(); ++i) {
+      for (size_t i = 0; i < xs.size(); i += stride) {
         const Eigen::Vector3d y = H * xs[i].homogeneous();
         if (!(y.z() > 0)) continue;
         const auto gw = Sample(partners[p].grey, y.x() / y.z(), y.y() / y.z());
@@ -80,7 +81,7 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
         a.push_back(gv[i]);
         b.push_back(*gw);
       }
-      if (int(a.size()) < options.min_samples) continue;
+      if (int(a.size()) < std::min<int>(options.min_samples, int(xs.size() / stride))) continue;
       double ma = 0, mb = 0;
       for (size_t i = 0; i < a.size(); ++i)
         ma += a[i], mb += b[i];
@@ -134,7 +135,11 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
       double best_other = -1.0;
       int best_c = -1;
       size_t best_p = 0;
+      // A first look at every 8th sample rejects most candidates (on real images nearly all)
+      // at an eighth of the cost.
+      const size_t stride = xs.size() >= 64 ? 8 : 1;
       for (const int c : candidates) {
+        if (stride > 1 && score(c, nullptr, stride) < options.replan_min - 0.2) continue;
         size_t p = 0;
         const double s = score(c, &p);
         if (s < options.replan_min) continue;
