@@ -27,10 +27,10 @@
 #include "core/pipeline/novel_view.h"
 #include "core/pipeline/render_novel_view.h"
 #include "core/render/gl_context.h"
+#include "core/scene/scene_dir_writer.h"
 #include "core/scene/scene_io.h"
 #include "core/synth/synth.h"
 #include "core/transfer/seeds.h"
-#include "core/vgg/scene_dir_writer.h"
 #include "core/vgg/vgg_import.h"
 
 namespace {

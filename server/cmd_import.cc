@@ -6,8 +6,8 @@
 #include <memory>
 
 #include "core/matching/guided_matching.h"
+#include "core/scene/scene_dir_writer.h"
 #include "core/util/error.h"
-#include "core/vgg/scene_dir_writer.h"
 #include "core/vgg/vgg_import.h"
 #include "server/commands.h"
 

@@ -11,10 +11,10 @@
 #include <set>
 #include <sstream>
 
+#include "core/scene/scene_dir_writer.h"
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
-#include "core/vgg/scene_dir_writer.h"
 #include "core/vgg/vgg_text.h"
 #include "tests/testing/testing.h"
 #include "tests/vgg/vgg_fixture.h"

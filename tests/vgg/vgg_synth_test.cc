@@ -6,10 +6,10 @@
 
 #include <set>
 
+#include "core/scene/scene_dir_writer.h"
 #include "core/scene/scene_io.h"
 #include "core/synth/synth.h"
 #include "core/synth/vgg_fixture.h"
-#include "core/vgg/scene_dir_writer.h"
 #include "core/vgg/vgg_import.h"
 #include "tests/testing/testing.h"
 

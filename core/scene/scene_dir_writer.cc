@@ -1,4 +1,4 @@
-#include "core/vgg/scene_dir_writer.h"
+#include "core/scene/scene_dir_writer.h"
 
 #include <sys/stat.h>
 #include <unistd.h>

@@ -4,8 +4,8 @@
 // The directory is built under a temporary name next to the target (same file system), its
 // scene.json written last, the result validated with sv::LoadScene, and only then renamed into
 // place. A failure at any step removes the temporary directory and leaves the target as it was;
-// so a reader never sees a partial scene. (Generic; it lives here until a second importer needs
-// it.)
+// so a reader never sees a partial scene. Used by the importers (core/vgg); WriteScene
+// (scene_io.h) writes decoded pixels instead, file by file.
 #pragma once
 
 #include <filesystem>
