@@ -83,14 +83,7 @@ std::string TarOf(const TestSceneSpec& spec) {
   return GnuTarOf(t.path());
 }
 
-// Three seeds: valid JSON naming known points, too few for any transfer method (422 once the
-// engine is built, 503 engine_unavailable before).
-const json kSeeds = {{"width", 64},
-                     {"height", 48},
-                     {"seeds",
-                      {{{"id", 0}, {"x", 10.0}, {"y", 10.0}},
-                       {{"id", 1}, {"x", 30.0}, {"y", 12.0}},
-                       {{"id", 2}, {"x", 20.0}, {"y", 30.0}}}}};
+const json kSeeds = TooFewSeeds();
 
 TEST(ServerProcess, EveryEndpointThroughCurl) {
   TempDir root;

@@ -13,6 +13,15 @@
 
 namespace sv::testing {
 
+nlohmann::json TooFewSeeds() {
+  return {{"width", 64},
+          {"height", 48},
+          {"seeds",
+           {{{"id", 0}, {"x", 10.0}, {"y", 10.0}},
+            {{"id", 1}, {"x", 30.0}, {"y", 12.0}},
+            {{"id", 2}, {"x", 20.0}, {"y", 30.0}}}}};
+}
+
 void WriteTestScene(const std::filesystem::path& dir, const TestSceneSpec& spec) {
   std::mt19937_64 rng(spec.seed);
   std::uniform_real_distribution<double> ux(0.0, spec.width - 1.0), uy(0.0, spec.height - 1.0);

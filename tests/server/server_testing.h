@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <vector>
@@ -24,6 +25,10 @@ struct TestSceneSpec {
 
 // Writes a valid scene (scene format v1) with noise images into `dir` via sv::WriteScene.
 void WriteTestScene(const std::filesystem::path& dir, const TestSceneSpec& spec);
+
+// A seeds document for a TestSceneSpec scene: valid JSON naming three known points, too few for
+// any transfer method (422 from the engine, 503 engine_unavailable where it is not built).
+nlohmann::json TooFewSeeds();
 
 // One tar member as the writer emits it; `type` is the ustar typeflag.
 struct TarMember {

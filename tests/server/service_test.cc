@@ -98,13 +98,7 @@ std::string HeaderOf(const Response& r, const std::string& name) {
   return "";
 }
 
-// Three seeds naming known points: too few for any transfer method.
-const json kSeeds = {{"width", 64},
-                     {"height", 48},
-                     {"seeds",
-                      {{{"id", 0}, {"x", 10.0}, {"y", 10.0}},
-                       {{"id", 1}, {"x", 30.0}, {"y", 12.0}},
-                       {{"id", 2}, {"x", 20.0}, {"y", 30.0}}}}};
+const json kSeeds = ::sv::testing::TooFewSeeds();
 
 TEST(Service, HealthListAndMetrics) {
   ServiceFixture f;
