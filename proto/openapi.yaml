@@ -315,7 +315,7 @@ paths:
     post:
       operationId: render
       summary: Render the novel view the seeds define.
-      description: The body is the seeds document plus output options (render_request.schema.json). The answer is the image, with a Server-Timing header per stage (queue, load, transfer, plan, draw, readback, encode, total).
+      description: The body is the seeds document plus output options (render_request.schema.json). The answer is the image, with a Server-Timing header per stage (queue, load, transfer, plan, draw, readback, encode, total), the render plan's triangle counts (X-Sparseview-Triangles) and the source views drawn (X-Sparseview-Sources).
       requestBody:
         required: true
         content:
@@ -327,6 +327,14 @@ paths:
           description: The rendered view.
           headers:
             Server-Timing:
+              schema:
+                type: string
+            X-Sparseview-Triangles:
+              description: "The render plan's triangle counts as an RFC 8941 dictionary, the fields of `sparseview render --report`'s triangles object - culled_backfacing, degenerate_dropped, drawn, invalid, order_cycles_broken, replanned, tjunctions, total - e.g. `culled_backfacing=5, degenerate_dropped=0, drawn=254, ...`."
+              schema:
+                type: string
+            X-Sparseview-Sources:
+              description: The source views drawn, as an RFC 8941 list of view indices, e.g. `0, 2`.
               schema:
                 type: string
           content:

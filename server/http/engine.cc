@@ -217,6 +217,11 @@ RenderOutput Engine::Render(WorkerState& worker, const LoadedScene& scene,
   result.content_type = codec::MimeType(out.encode.format);
   result.timing_ms = plan.timing_ms;
   result.timing_ms.insert(result.timing_ms.end(), image.timing_ms.begin(), image.timing_ms.end());
+  const nlohmann::json counts = TriangleCountsToJson(plan.plan.counts);
+  for (auto it = counts.begin(); it != counts.end(); ++it)
+    result.triangles.push_back({it.key(), it.value().get<int>()});
+  for (const SourcePlan& s : plan.plan.sources)
+    result.sources.push_back(s.view);
   return result;
 }
 

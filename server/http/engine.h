@@ -64,6 +64,10 @@ struct RenderOutput {
   // Stage name -> milliseconds, in pipeline order (transfer, plan, draw, readback, encode, ...);
   // becomes the Server-Timing header.
   std::vector<std::pair<std::string, double>> timing_ms;
+  // The plan's triangle counts (the names of `render --report`'s "triangles", by name) and the
+  // source views drawn: the X-Sparseview-Triangles and X-Sparseview-Sources headers.
+  std::vector<std::pair<std::string, int>> triangles;
+  std::vector<int> sources;
 };
 
 // The engine is not part of this build, or could not start (no GL context): HTTP 503.

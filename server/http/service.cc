@@ -708,6 +708,14 @@ void Service::Compute(const Request& req, const std::string& name, bool render,
             r.content_type = out.content_type;
             for (auto& s : out.timing_ms)
               timing.push_back(s);
+            // Structured-field dictionary and list (RFC 8941): "drawn=254, total=296, ...".
+            std::string triangles, sources;
+            for (const auto& [k, n] : out.triangles)
+              triangles += (triangles.empty() ? "" : ", ") + k + "=" + std::to_string(n);
+            for (const int view : out.sources)
+              sources += (sources.empty() ? "" : ", ") + std::to_string(view);
+            r.headers.push_back({"X-Sparseview-Triangles", triangles});
+            r.headers.push_back({"X-Sparseview-Sources", sources});
           } else {
             json report = engine_.Transfer(*scene, *body);
             if (auto it = report.find("timing_ms"); it != report.end() && it->is_object())
@@ -746,8 +754,9 @@ void Service::Finish(const Request& req, Response& r) const {
   if (!any && !listed) return;
   r.headers.push_back({"Access-Control-Allow-Origin", listed ? origin : "*"});
   r.headers.push_back({"Vary", "Origin"});
-  r.headers.push_back(
-      {"Access-Control-Expose-Headers", "Server-Timing, Retry-After, Location, X-Request-Id"});
+  r.headers.push_back({"Access-Control-Expose-Headers",
+                       "Server-Timing, Retry-After, Location, X-Request-Id, "
+                       "X-Sparseview-Triangles, X-Sparseview-Sources"});
   if (req.method == "OPTIONS") {
     r.headers.push_back({"Access-Control-Allow-Methods", "GET, PUT, DELETE, POST, OPTIONS"});
     r.headers.push_back(

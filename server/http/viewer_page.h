@@ -75,7 +75,9 @@ async function renderView(i) {
   $('novelcap').textContent = `view ${i} rendered from views ${seeds.sources.join(', ')} ` +
     `(${seeds.seeds.length} seeds), ${Math.round(performance.now() - t0)} ms in the browser`;
   $('timing').hidden = false;
-  $('timing').textContent = 'Server-Timing: ' + (r.headers.get('Server-Timing') || '');
+  $('timing').textContent = 'Server-Timing: ' + (r.headers.get('Server-Timing') || '') +
+    '\nTriangles: ' + (r.headers.get('X-Sparseview-Triangles') || '') +
+    ' (sources drawn: ' + (r.headers.get('X-Sparseview-Sources') || '') + ')';
 }
 document.querySelectorAll('.ov').forEach(e => e.onchange = () => current && renderView(
   Number(($('realcap').textContent.match(/view (\d+)/) || [0, 0])[1])));

@@ -9,8 +9,10 @@
 #include <chrono>
 #include <fstream>
 #include <future>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "tests/server/process_testing.h"
@@ -711,6 +713,21 @@ TEST(ServerProcess, DemoSceneOnFirstStartAndDefaultDataDirectory) {
     for (const char* stage : {"transfer", "plan", "draw", "readback", "encode", "total"})
       EXPECT_NE(r.Header("server-timing").find(std::string(stage) + ";dur="), std::string::npos)
           << stage << ": " << r.Header("server-timing");
+    // The plan's counts: every field of the report's "triangles", drawn > 0 and <= total.
+    std::map<std::string, int> counts;
+    std::istringstream items(r.Header("x-sparseview-triangles"));
+    for (std::string item; std::getline(items, item, ',');) {
+      const size_t eq = item.find('=');
+      ASSERT_NE(eq, std::string::npos) << r.Header("x-sparseview-triangles");
+      counts[item.substr(item.find_first_not_of(' '), eq - item.find_first_not_of(' '))] =
+          std::stoi(item.substr(eq + 1));
+    }
+    for (const char* k : {"total", "drawn", "culled_backfacing", "tjunctions",
+                          "order_cycles_broken", "degenerate_dropped", "replanned", "invalid"})
+      EXPECT_TRUE(counts.count(k)) << k << ": " << r.Header("x-sparseview-triangles");
+    EXPECT_GT(counts["drawn"], 0);
+    EXPECT_LE(counts["drawn"], counts["total"]);
+    EXPECT_EQ(r.Header("x-sparseview-sources"), "0, 2");
   }
 }
 
