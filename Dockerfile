@@ -6,7 +6,7 @@
 FROM debian:bookworm AS build
 WORKDIR /src
 COPY deploy/install-deps.sh deploy/install-deps.sh
-RUN bash deploy/install-deps.sh && rm -rf /var/lib/apt/lists/*
+RUN bash deploy/install-deps.sh --build && rm -rf /var/lib/apt/lists/*
 COPY . .
 RUN bash deploy/build.sh -DSPARSEVIEW_BUILD_TESTS=OFF -DSPARSEVIEW_BUILD_BENCHMARKS=OFF
 

@@ -4,7 +4,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
-bash deploy/install-deps.sh
+bash deploy/install-deps.sh --build  # The test command adds the test-only packages first.
 # CI=true turns warnings into errors; otherwise the build keeps whatever it was configured with
 # (a fresh build: warnings shown), so running the test command and the run command one after the
 # other never flips the setting and recompiles everything.

@@ -3,6 +3,7 @@
 # Idempotent: on a machine that already has them it checks and prints one line.
 # Used by the README's two commands, by .ci/run (through them) and by the Dockerfile.
 #   deploy/install-deps.sh            everything to build, test and run (default)
+#   deploy/install-deps.sh --build    to build and run, without the browser the viewer test uses
 #   deploy/install-deps.sh --runtime  only the shared libraries the sparseview binary needs
 set -euo pipefail
 
@@ -24,12 +25,18 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format curl wrk
 )
+# Only the tests need these (tests/server/viewer_browser_test: the viewer in headless Chromium).
+test_packages=(chromium)
 
 if [ "${1:-}" = "--runtime" ]; then
   packages=("${runtime_packages[@]}")
+elif [ "${1:-}" = "--build" ]; then
+  :
 elif [ -n "${1:-}" ]; then
-  echo "install-deps: unknown option '$1' (accepted: --runtime)" >&2
+  echo "install-deps: unknown option '$1' (accepted: --build, --runtime)" >&2
   exit 2
+else
+  packages+=("${test_packages[@]}")
 fi
 
 missing=()

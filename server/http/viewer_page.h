@@ -71,9 +71,13 @@ async function renderView(i) {
     headers: {'Content-Type': 'application/json'}, body: JSON.stringify(body)});
   if (!r.ok) { const e = await r.json(); $('novelcap').textContent = 'error: ' + e.error.message; return; }
   const blob = await r.blob();
-  $('novel').src = URL.createObjectURL(blob);
-  $('novelcap').textContent = `view ${i} rendered from views ${seeds.sources.join(', ')} ` +
-    `(${seeds.seeds.length} seeds), ${Math.round(performance.now() - t0)} ms in the browser`;
+  const ms = Math.round(performance.now() - t0);
+  const img = $('novel');
+  img.onload = () => $('novelcap').textContent = `view ${i} rendered from views ` +
+    `${seeds.sources.join(', ')} (${seeds.seeds.length} seeds), ${img.naturalWidth}x` +
+    `${img.naturalHeight}, ${ms} ms in the browser`;
+  img.onerror = () => $('novelcap').textContent = 'error: the browser could not decode the image';
+  img.src = URL.createObjectURL(blob);
   $('timing').hidden = false;
   $('timing').textContent = 'Server-Timing: ' + (r.headers.get('Server-Timing') || '') +
     '\nTriangles: ' + (r.headers.get('X-Sparseview-Triangles') || '') +

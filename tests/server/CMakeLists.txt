@@ -16,3 +16,10 @@ sv_add_test(server_process_test
   DEPS sv_server_testing opencv_imgcodecs
   TIMEOUT 120)
 add_dependencies(server_process_test sparseview)
+
+# The browser viewer in headless Chromium against the real server (deploy/install-deps.sh
+# installs chromium).
+sv_add_test(server_viewer_browser_test
+  SOURCES viewer_browser_test.cc
+  DEPS sv_server_testing
+  TIMEOUT 120)
