@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "core/mesh/oriented_epipole.h"
 #include "core/mesh/triangle_homography.h"
@@ -32,9 +33,8 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
   const size_t num_tri = tess.triangles.size();
   out.weight.assign(num_tri, 1.0f);
   out.plane.resize(num_tri);
+  std::iota(out.plane.begin(), out.plane.end(), 0);
   out.moved_corners.assign(num_tri, 0);
-  for (size_t t = 0; t < num_tri; ++t)
-    out.plane[t] = int(t);
   if (grey_v.empty() || grey_v.type() != CV_8U) return out;
   // Per partner and triangle: the homography of the triangle's plane from this view into the
   // partner (nullopt where the partner does not see its three corners, or degenerate).
@@ -81,7 +81,8 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
         a.push_back(gv[i]);
         b.push_back(*gw);
       }
-      if (int(a.size()) < std::min<int>(options.min_samples, int(xs.size() / stride))) continue;
+      // The quick look needs its share of the minimum.
+      if (int(a.size()) < std::max(1, options.min_samples / int(stride))) continue;
       double ma = 0, mb = 0;
       for (size_t i = 0; i < a.size(); ++i)
         ma += a[i], mb += b[i];

@@ -194,10 +194,13 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
   }
   // Triangles drawn with a neighbour's plane: their corners off it go where that plane's
   // homography takes their source positions (w > 0: on the same side of infinity as the
-  // neighbour's own corners); corners on it keep their positions.
+  // neighbour's own corners); corners on it keep their positions. The plane is the one scored at
+  // load, from the neighbour's own corners: results are applied after the pass, so a neighbour
+  // that is re-planned itself still lends its own plane.
   const Eigen::Matrix3d* F = request.F_novel_from_src ? &*request.F_novel_from_src : nullptr;
   const TriangleConsistency* tc = request.consistency;
   if (tc != nullptr && tc->plane.size() == num_tri && tc->moved_corners.size() == num_tri) {
+    std::vector<std::pair<size_t, std::array<NovelVertex, 3>>> replaced;
     for (size_t t = 0; t < num_tri; ++t) {
       const int c = tc->plane[t];
       if (c == int(t) || c < 0 || overridden[t] || overridden[size_t(c)]) continue;
@@ -222,7 +225,11 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
         ok = x.z() > 0 && x.allFinite();
         if (ok) placed[k] = {x.hnormalized(), true, sigma};
       }
-      if (ok) corners[t] = placed, replanned[t] = 1;
+      if (ok) replaced.push_back({t, placed});
+    }
+    for (const auto& [t, placed] : replaced) {
+      corners[t] = placed;
+      replanned[t] = 1;
     }
   }
 

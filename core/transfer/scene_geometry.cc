@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <numeric>
 #include <span>
 
 #include "core/geometry/homography.h"
@@ -26,53 +27,36 @@ double RobustSigma(const std::vector<double>& e2) {
   return std::sqrt(Median(e2) / 0.455);
 }
 
-void ComputePair(const Scene& scene, const std::vector<ViewFrame>& frames,
-                 const SceneGeometryOptions& opt, PairGeometry* pg,
-                 std::vector<std::string>* warnings) {
-  const SceneView& va = scene.views[pg->view_a];
-  const SceneView& vb = scene.views[pg->view_b];
-  for (int i = 0; i < static_cast<int>(va.points.size()); ++i) {
-    const auto j = frames[pg->view_b].Find(va.points[i].id);
-    if (j) pg->points.push_back({va.points[i].id, i, *j, {}, 0.0, false});
-  }
-  std::sort(pg->points.begin(), pg->points.end(),
-            [](const PairPoint& x, const PairPoint& y) { return x.id < y.id; });
-  // Observations found by guided matching (ViewPoint::guided) lie on the epipolar lines of the F
-  // that placed them: they would only pull the fit towards itself and shrink the noise estimate
-  // (which then calls detected points outliers). The geometry is estimated on the other points
-  // (listed first below); guided ones join the final reconstruction only.
-  const auto detected_end =
-      std::stable_partition(pg->points.begin(), pg->points.end(), [&](const PairPoint& p) {
-        return !va.points[p.index_a].guided && !vb.points[p.index_b].guided;
-      });
+// Sorts the pair's points, and the per-point results stored so far, back into id order
+// (PairGeometry::Find).
+void RestoreIdOrder(PairGeometry* pg) {
+  const size_t n = pg->points.size();
+  std::vector<size_t> perm(n);
+  std::iota(perm.begin(), perm.end(), size_t{0});
+  std::sort(perm.begin(), perm.end(),
+            [&](size_t x, size_t y) { return pg->points[x].id < pg->points[y].id; });
+  auto apply = [&](auto& v) {
+    if (v.size() != n) return;
+    auto copy = v;
+    for (size_t i = 0; i < n; ++i)
+      v[i] = copy[perm[i]];
+  };
+  apply(pg->points);
+  apply(pg->X);
+  apply(pg->X_covariance);
+}
+
+// The pair's geometry from its points, the first n of them detected (the estimation uses those),
+// the others guided (they join the final reconstruction only).
+void FitPair(const SceneView& va, const SceneView& vb, size_t n, const SceneGeometryOptions& opt,
+             PairGeometry* pg, std::vector<std::string>* warnings) {
   const size_t n_all = pg->points.size();
-  const size_t n = static_cast<size_t>(detected_end - pg->points.begin());
   std::vector<Eigen::Vector2d> xa(n_all), xb(n_all);
   for (size_t i = 0; i < n_all; ++i) {
     xa[i] = {va.points[pg->points[i].index_a].x, va.points[pg->points[i].index_a].y};
     xb[i] = {vb.points[pg->points[i].index_b].x, vb.points[pg->points[i].index_b].y};
   }
-  // Restores the id order (PairGeometry::Find) of points and of the per-point results.
-  auto restore_order = [&] {
-    std::vector<size_t> perm(n_all);
-    for (size_t i = 0; i < n_all; ++i)
-      perm[i] = i;
-    std::sort(perm.begin(), perm.end(),
-              [&](size_t x, size_t y) { return pg->points[x].id < pg->points[y].id; });
-    auto apply = [&](auto& v) {
-      if (v.size() != n_all) return;
-      auto copy = v;
-      for (size_t i = 0; i < n_all; ++i)
-        v[i] = copy[perm[i]];
-    };
-    apply(pg->points);
-    apply(pg->X);
-    apply(pg->X_covariance);
-  };
-  if (n < static_cast<size_t>(opt.min_shared_points)) {
-    restore_order();
-    return;
-  }
+  if (n < static_cast<size_t>(opt.min_shared_points)) return;
   const std::span<const Eigen::Vector2d> xa_est(xa.data(), n), xb_est(xb.data(), n);
   char buf[256];
   const auto F0 = EstimateFundamental8Point(xa_est, xb_est);
@@ -86,14 +70,10 @@ void ComputePair(const Scene& scene, const std::vector<ViewFrame>& frames,
                   "rotation); a homography is the model",
                   pg->view_a, pg->view_b, n);
     warnings->push_back(buf);
-    restore_order();
     return;
   }
   auto fit = FitTwoView(xa_est, xb_est, *F0, /*compute_covariance=*/false);
-  if (!fit) {
-    restore_order();
-    return;
-  }
+  if (!fit) return;
   const double sigma0 = std::max(RobustSigma(fit->reprojection_px2), opt.min_sigma_px);
   std::vector<std::uint8_t> inlier(n_all, 1);
   bool outliers = false;
@@ -160,10 +140,7 @@ void ComputePair(const Scene& scene, const std::vector<ViewFrame>& frames,
       break;
     }
   }
-  if (pg->X.empty()) {
-    restore_order();
-    return;
-  }
+  if (pg->X.empty()) return;
   pg->has_fundamental = true;
   pg->F_b_from_a = F;
   pg->epipoles = FundamentalEpipoles(F);
@@ -223,7 +200,29 @@ void ComputePair(const Scene& scene, const std::vector<ViewFrame>& frames,
                   opt.outlier_sigmas * sigma);
     warnings->push_back(buf);
   }
-  restore_order();
+}
+
+void ComputePair(const Scene& scene, const std::vector<ViewFrame>& frames,
+                 const SceneGeometryOptions& opt, PairGeometry* pg,
+                 std::vector<std::string>* warnings) {
+  const SceneView& va = scene.views[pg->view_a];
+  const SceneView& vb = scene.views[pg->view_b];
+  for (int i = 0; i < static_cast<int>(va.points.size()); ++i) {
+    const auto j = frames[pg->view_b].Find(va.points[i].id);
+    if (j) pg->points.push_back({va.points[i].id, i, *j, {}, 0.0, false});
+  }
+  std::sort(pg->points.begin(), pg->points.end(),
+            [](const PairPoint& x, const PairPoint& y) { return x.id < y.id; });
+  // Observations found by guided matching (ViewPoint::guided) lie on the epipolar lines of the F
+  // that placed them: they would only pull the fit towards itself and shrink the noise estimate
+  // (which then calls detected points outliers). The geometry is estimated on the other points
+  // (listed first below); guided ones join the final reconstruction only.
+  const auto detected_end =
+      std::stable_partition(pg->points.begin(), pg->points.end(), [&](const PairPoint& p) {
+        return !va.points[p.index_a].guided && !vb.points[p.index_b].guided;
+      });
+  FitPair(va, vb, static_cast<size_t>(detected_end - pg->points.begin()), opt, pg, warnings);
+  RestoreIdOrder(pg);
 }
 
 }  // namespace
