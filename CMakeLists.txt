@@ -14,6 +14,18 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
+# ccache when present (SPARSEVIEW_CCACHE=OFF to build without): paths are hashed relative to the
+# source tree, so a second checkout or a fresh clone at another path reuses the same cache.
+option(SPARSEVIEW_CCACHE "Compile through ccache when it is installed" ON)
+find_program(SPARSEVIEW_CCACHE_PROGRAM ccache)
+if(SPARSEVIEW_CCACHE AND SPARSEVIEW_CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(sv_launcher env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} CCACHE_NOHASHDIR=true
+      CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
+      ${SPARSEVIEW_CCACHE_PROGRAM})
+  set(CMAKE_C_COMPILER_LAUNCHER ${sv_launcher})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${sv_launcher})
+endif()
+
 option(SPARSEVIEW_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(SPARSEVIEW_BUILD_TESTS "Build the tests" ON)
 option(SPARSEVIEW_BUILD_BENCHMARKS "Build the benchmarks" ON)

@@ -1,8 +1,8 @@
 # One folder per module, each one library target (sv_<module>), in data-flow order:
 # util -> scene -> synth / vgg -> geometry -> transfer -> matching -> mesh -> plan -> render -> codec
-# -> pipeline.
+# -> pipeline -> eval.
 foreach(module IN ITEMS util scene synth vgg geometry transfer matching plan mesh render codec
-                       pipeline)
+                       pipeline eval)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

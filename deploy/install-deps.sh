@@ -23,7 +23,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev
   libpng-dev libturbojpeg0-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  clang-format curl wrk
+  clang-format curl wrk ccache
 )
 # Only the tests need these (tests/server/viewer_browser_test: the viewer in headless Chromium).
 test_packages=(chromium)

@@ -5,7 +5,7 @@ list(REMOVE_ITEM SV_SERVER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
 add_subdirectory(http)  # sv_http: the HTTP service behind `sparseview serve`.
 sv_add_library(sv_server
   SOURCES ${SV_SERVER_SOURCES}
-  DEPS sv_scene sv_synth sv_vgg sv_transfer sv_matching sv_pipeline sv_http CLI11::CLI11 nlohmann_json::nlohmann_json)
+  DEPS sv_scene sv_synth sv_vgg sv_transfer sv_matching sv_pipeline sv_eval sv_http CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_executable(sparseview main.cc)
 target_link_libraries(sparseview PRIVATE sv_server sv_warnings)

@@ -31,6 +31,7 @@ int Run(int argc, char** argv) {
   AddTransferCommand(app);
   AddRenderCommand(app);
   AddSeedsCommand(app);
+  AddEvalCommand(app);
   AddServeCommand(app);
   try {
     app.parse(argc, argv);

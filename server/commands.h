@@ -13,6 +13,7 @@ void AddSynthCommand(CLI::App& app);
 void AddTransferCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
 void AddSeedsCommand(CLI::App& app);
+void AddEvalCommand(CLI::App& app);
 void AddServeCommand(CLI::App& app);
 
 // --size "WIDTHxHEIGHT" (digits only) -> width, height; InputError naming --size otherwise. The
