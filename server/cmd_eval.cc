@@ -33,6 +33,12 @@ struct EvalArgs {
   std::string method;
   int msaa = 4;
   int panel_width = 400;
+  bool depth = false;
+  bool all_triangles = false;
+  double depth_tolerance = -1;
+  double distrust = -1;
+  double min_weight = -1;
+  bool no_fill = false;
 };
 
 void WriteBytes(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes) {
@@ -51,6 +57,12 @@ void RunEval(const EvalArgs& a) {
   if (a.msaa < 1 || a.msaa > 16)
     throw InputError("--msaa: " + std::to_string(a.msaa) + " is not in 1..16");
   o.output.render.msaa_samples = a.msaa;
+  o.novel.depth = a.depth;
+  o.output.render.topmost_per_source = !a.all_triangles;
+  if (a.depth_tolerance >= 0) o.novel.plan.depth_tolerance_px = a.depth_tolerance;
+  if (a.distrust >= 0) o.novel.plan.distrust_px = a.distrust;
+  if (a.min_weight >= 0) o.novel.plan.min_weight = float(a.min_weight);
+  o.output.fill_holes = !a.no_fill;
   if (a.panel_width < 64 || a.panel_width > 4096)
     throw InputError("--panel-width: " + std::to_string(a.panel_width) + " is not in 64..4096");
   render::GlContextOptions gl;
@@ -145,6 +157,17 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--msaa", args->msaa, "MSAA samples (1 = off)")->capture_default_str();
   cmd->add_option("--panel-width", args->panel_width, "contact sheet panel width in pixels")
       ->capture_default_str();
+  cmd->add_flag("--depth", args->depth,
+               "compose sources by projective depth between them, then quality (comparisons)");
+  cmd->add_flag("--all-triangles", args->all_triangles,
+                "let every triangle of a source compete for a pixel by depth, not only its topmost");
+  cmd->add_option("--depth-tolerance", args->depth_tolerance,
+                  "px of parallax within which two surfaces count as one (comparisons)");
+  cmd->add_option("--distrust", args->distrust,
+                  "px of parallax a photo-inconsistent triangle is put back by (comparisons)");
+  cmd->add_option("--min-weight", args->min_weight,
+                  "leave out triangles photo-consistency weighs below this (comparisons)");
+  cmd->add_flag("--no-fill", args->no_fill, "leave disocclusion holes unfilled (comparisons)");
   cmd->add_option("--gl", args->gl, "GL backend: auto (EGL, then OSMesa), egl or osmesa")
       ->capture_default_str();
   cmd->callback([args] { RunEval(*args); });

@@ -106,7 +106,9 @@ void AddSynthCommand(CLI::App& app) {
       "Write a synthetic piecewise-planar scene with exact ground truth (cameras, 3-D "
       "points, novel views)");
   cmd->add_option("--out", args->out, "Output directory (created if needed)")->required();
-  cmd->add_option("--preset", args->preset, "Scene: house, house-occluded or planar")
+  cmd->add_option("--preset", args->preset,
+                  "Scene: house, house-occluded, planar, or rotation (house-occluded seen by a "
+                  "camera that only turns)")
       ->capture_default_str();
   cmd->add_option("--views", args->views, "Number of source views (2 to 256) on an arc")
       ->capture_default_str();

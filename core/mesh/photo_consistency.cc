@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
 
 #include "core/mesh/oriented_epipole.h"
@@ -33,48 +34,60 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
   const size_t num_tri = tess.triangles.size();
   out.weight.assign(num_tri, 1.0f);
   out.plane.resize(num_tri);
-  std::iota(out.plane.begin(), out.plane.end(), 0);
+  for (size_t t = 0; t < num_tri; ++t)
+    out.plane[t] = tess.triangles[t].v;
   out.moved_corners.assign(num_tri, 0);
   if (grey_v.empty() || grey_v.type() != CV_8U) return out;
-  // Per partner and triangle: the homography of the triangle's plane from this view into the
-  // partner (nullopt where the partner does not see its three corners, or degenerate).
-  std::vector<std::vector<std::optional<Eigen::Matrix3d>>> w_from_v(partners.size());
+  std::vector<char> placeable(tess.vertices.size(), 0);
+  for (const auto& part : partners)
+    for (size_t v = 0; v < tess.vertices.size() && v < part.x_in_w.size(); ++v)
+      placeable[v] = placeable[v] || part.x_in_w[v].has_value();
+  // Per partner: epipoles and F from it, and the plane homographies (this view -> partner) of the
+  // vertex triples asked for so far (nullopt where the partner does not see all three, or the
+  // four points are degenerate).
+  struct PartnerGeometry {
+    Eigen::Vector3d e_in_v, e_in_w;
+    Eigen::Matrix3d F_v_from_w;
+    std::map<std::array<int, 3>, std::optional<Eigen::Matrix3d>> w_from_v;
+  };
+  std::vector<PartnerGeometry> geo(partners.size());
   for (size_t p = 0; p < partners.size(); ++p) {
-    const auto& part = partners[p];
-    w_from_v[p].resize(num_tri);
-    if (part.grey.empty()) continue;
-    const Eigen::Vector3d e_in_v = NovelCentreInSrc(part.F_w_from_v);
-    const Eigen::Vector3d e_in_w = SrcCentreInNovel(part.F_w_from_v);
-    const Eigen::Matrix3d F_v_from_w = part.F_w_from_v.transpose();
-    for (size_t t = 0; t < num_tri; ++t) {
-      const auto& tri = tess.triangles[t];
-      std::array<Eigen::Vector2d, 3> xv, xw;
-      bool all = true;
-      for (int k = 0; k < 3 && all; ++k) {
-        const auto& x = part.x_in_w[size_t(tri.v[k])];
-        all = x.has_value();
-        if (all) xw[k] = *x, xv[k] = tess.vertices[size_t(tri.v[k])].x_in_src;
-      }
-      if (!all) continue;
-      // w_from_v: "dst" = this view, "src" = the partner (triangle_homography.h).
-      if (const auto H = TriangleSrcFromDst(xv, xw, e_in_v, e_in_w, &F_v_from_w))
-        w_from_v[p][t] = H->src_from_dst;
-    }
+    geo[p].e_in_v = NovelCentreInSrc(partners[p].F_w_from_v);
+    geo[p].e_in_w = SrcCentreInNovel(partners[p].F_w_from_v);
+    geo[p].F_v_from_w = partners[p].F_w_from_v.transpose();
   }
+  const auto homography = [&](const std::array<int, 3>& plane,
+                              size_t p) -> const std::optional<Eigen::Matrix3d>& {
+    auto [it, inserted] = geo[p].w_from_v.try_emplace(plane);
+    if (!inserted || partners[p].grey.empty()) return it->second;
+    std::array<Eigen::Vector2d, 3> xv, xw;
+    for (int k = 0; k < 3; ++k) {
+      const auto& x = partners[p].x_in_w[size_t(plane[k])];
+      if (!x) return it->second;
+      xw[k] = *x;
+      xv[k] = tess.vertices[size_t(plane[k])].x_in_src;
+    }
+    // w_from_v: "dst" = this view, "src" = the partner (triangle_homography.h).
+    if (const auto H = TriangleSrcFromDst(xv, xw, geo[p].e_in_v, geo[p].e_in_w, &geo[p].F_v_from_w))
+      it->second = H->src_from_dst;
+    return it->second;
+  };
   std::vector<Eigen::Vector2d> xs;
   std::vector<double> gv, a, b;
-  // Consistency of triangle t's samples under plane c's homographies, best over the partners;
-  // -1 when no partner compares enough samples. `which`: the best partner. `stride` > 1 scores
-  // every stride-th sample only (a quick first look).
-  const auto score = [&](int c, size_t* which = nullptr, size_t stride = 1) {
+  // Consistency of the current triangle's samples under `plane`'s homographies, best over the
+  // partners; -1 when no partner compares enough samples. `which`: the best partner. `stride` > 1
+  // scores every stride-th sample only (a quick first look).
+  double tau = options.tau_grey;
+  const auto score = [&](const std::array<int, 3>& plane, size_t* which = nullptr,
+                         size_t stride = 1) {
     double best = -1.0;
     for (size_t p = 0; p < partners.size(); ++p) {
-      if (!w_from_v[p][size_t(c)]) continue;
-      const Eigen::Matrix3d& H = *w_from_v[p][size_t(c)];
+      const std::optional<Eigen::Matrix3d>& H = homography(plane, p);
+      if (!H) continue;
       a.clear();
       b.clear();
       for (size_t i = 0; i < xs.size(); i += stride) {
-        const Eigen::Vector3d y = H * xs[i].homogeneous();
+        const Eigen::Vector3d y = *H * xs[i].homogeneous();
         if (!(y.z() > 0)) continue;
         const auto gw = Sample(partners[p].grey, y.x() / y.z(), y.y() / y.z());
         if (!gw) continue;
@@ -92,7 +105,7 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
       for (size_t i = 0; i < a.size(); ++i)
         d += std::abs((a[i] - ma) - (b[i] - mb));
       d /= double(a.size());
-      const double consistency = std::exp(-(d / options.tau_grey) * (d / options.tau_grey));
+      const double consistency = std::exp(-(d / tau) * (d / tau));
       if (consistency > best) {
         best = consistency;
         if (which) *which = p;
@@ -100,14 +113,14 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
     }
     return best;
   };
-  std::vector<int> candidates;
-  for (size_t t = 0; t < num_tri; ++t) {
+  // The samples of triangle t: a barycentric grid with about max_samples points strictly inside
+  // (0.5 px step at least).
+  const auto sample = [&](size_t t) {
     const auto& tri = tess.triangles[t];
     std::array<Eigen::Vector2d, 3> xv;
     for (int k = 0; k < 3; ++k)
       xv[k] = tess.vertices[size_t(tri.v[k])].x_in_src;
     const double area = 0.5 * std::abs(Orient2d(xv[0], xv[1], xv[2]));
-    // Barycentric grid with about max_samples points strictly inside (0.5 px step at least).
     const int n =
         std::clamp(int(std::sqrt(2.0 * std::min<double>(options.max_samples, area))), 2, 64);
     xs.clear();
@@ -121,49 +134,128 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
           gv.push_back(*g);
         }
       }
-    double best = score(int(t));
+  };
+  const auto all_placeable = [&](const std::array<int, 3>& v) {
+    return placeable[size_t(v[0])] && placeable[size_t(v[1])] && placeable[size_t(v[2])];
+  };
+  // The scale of "consistent" is the scene's own: photographs differ by noise, exposure and
+  // resampling that a synthetic scene has not, so tau is at least tau_median_factor times the
+  // median difference of the triangles under their own planes (most of them are planar pieces).
+  if (options.tau_median_factor > 0) {
+    std::vector<double> d_own;
+    for (size_t t = 0; t < num_tri; ++t) {
+      if (!all_placeable(tess.triangles[t].v)) continue;
+      sample(t);
+      const double c = score(tess.triangles[t].v);
+      if (c > 0) d_own.push_back(tau * std::sqrt(-std::log(std::max(c, 1e-300))));
+    }
+    if (!d_own.empty()) {
+      std::nth_element(d_own.begin(), d_own.begin() + d_own.size() / 2, d_own.end());
+      tau = std::max(tau, options.tau_median_factor * d_own[d_own.size() / 2]);
+    }
+  }
+  out.tau_grey = tau;
+  std::vector<std::array<int, 3>> candidates;
+  for (size_t t = 0; t < num_tri; ++t) {
+    const auto& tri = tess.triangles[t];
+    sample(t);
+    double mean = 0, var = 0;
+    for (double g : gv)
+      mean += g;
+    mean /= std::max<size_t>(1, gv.size());
+    for (double g : gv)
+      var += (g - mean) * (g - mean);
+    const bool untextured =
+        gv.size() >= 3 && std::sqrt(var / double(gv.size())) < options.min_texture_grey;
+    int own_placed = 0;
+    for (int k = 0; k < 3; ++k)
+      own_placed += placeable[size_t(tri.v[k])];
+    double best = own_placed == 3 ? score(tri.v) : -1.0;
     // Only a triangle compared somewhere can be found inconsistent (one no partner sees all of
-    // keeps its plane: nothing says it is wrong).
-    if (options.select_planes && best >= 0 && best < options.replan_below) {
-      // Every triangle sharing a corner with t (its edge neighbours among them).
+    // keeps its plane: nothing says it is wrong); a triangle with a corner the transfer cannot
+    // place needs a plane in any case.
+    const bool misplaced = own_placed < 3 && own_placed > 0;
+    if (options.select_planes && !untextured &&
+        (misplaced || (best >= 0 && best < options.replan_below))) {
+      // Every fully placeable triangle sharing a corner with t (its edge neighbours among them).
       candidates.clear();
       for (int k = 0; k < 3; ++k)
         for (int j = tess.vertex_triangle_begin[size_t(tri.v[k])];
-             j < tess.vertex_triangle_begin[size_t(tri.v[k]) + 1]; ++j)
-          if (const int c = tess.vertex_triangles[size_t(j)]; c != int(t)) candidates.push_back(c);
+             j < tess.vertex_triangle_begin[size_t(tri.v[k]) + 1]; ++j) {
+          const int c = tess.vertex_triangles[size_t(j)];
+          const auto& cv = tess.triangles[size_t(c)].v;
+          if (c != int(t) && placeable[size_t(cv[0])] && placeable[size_t(cv[1])] &&
+              placeable[size_t(cv[2])])
+            candidates.push_back(cv);
+        }
+      // Planes through two of t's placeable corners and a placeable vertex around t (a corner's
+      // neighbour): a triangle joining a surface's edge to a point of another surface shows the
+      // first one, whose plane may be no triangle's (a wall partly hidden by a roof in front of
+      // it); and a face whose triangles all touch a T-junction has no triangle of its own
+      // placeable corners, but its plane is still that of three of them.
+      {
+        std::vector<int> fixed, around;
+        for (int k = 0; k < 3; ++k) {
+          const int v = tri.v[k];
+          if (placeable[size_t(v)]) fixed.push_back(v);
+          for (int j = tess.vertex_triangle_begin[size_t(v)];
+               j < tess.vertex_triangle_begin[size_t(v) + 1]; ++j)
+            for (int u : tess.triangles[size_t(tess.vertex_triangles[size_t(j)])].v)
+              if (placeable[size_t(u)] && u != tri.v[0] && u != tri.v[1] && u != tri.v[2])
+                around.push_back(u);
+        }
+        std::sort(around.begin(), around.end());
+        around.erase(std::unique(around.begin(), around.end()), around.end());
+        for (size_t i = 0; i < fixed.size(); ++i)
+          for (size_t j = i + 1; j < fixed.size(); ++j)
+            for (int u : around)
+              candidates.push_back({fixed[i], fixed[j], u});
+        if (fixed.size() == 1)
+          for (size_t i = 0; i < around.size() && i < 12; ++i)
+            for (size_t j = i + 1; j < around.size() && j < 12; ++j)
+              candidates.push_back({fixed[0], around[i], around[j]});
+      }
+      for (auto& c : candidates)
+        std::sort(c.begin(), c.end());
       std::sort(candidates.begin(), candidates.end());
       candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
       double best_other = -1.0;
-      int best_c = -1;
+      std::optional<std::array<int, 3>> best_c;
       size_t best_p = 0;
       // A first look at every 8th sample rejects most candidates (on real images nearly all)
-      // at an eighth of the cost.
+      // at an eighth of the cost; a misplaced triangle takes the best there is.
+      const double accept = misplaced ? 0.0 : options.replan_min;
       const size_t stride = xs.size() >= 64 ? 8 : 1;
-      for (const int c : candidates) {
-        if (stride > 1 && score(c, nullptr, stride) < options.replan_min - 0.2) continue;
+      for (const auto& c : candidates) {
+        if (stride > 1 && !misplaced && score(c, nullptr, stride) < accept - 0.2) continue;
         size_t p = 0;
         const double s = score(c, &p);
-        if (s < options.replan_min) continue;
-        if (s > best_other) best_other = s, best_c = c, best_p = p;
+        if (s < accept || s <= best_other) continue;
+        best_other = s, best_c = c, best_p = p;
       }
-      if (best_c >= 0) {
-        out.plane[t] = best_c;
-        const auto& ct = tess.triangles[size_t(best_c)];
+      if (best_c) {
+        out.plane[t] = *best_c;
         const ConsistencyPartner& part = partners[best_p];
-        const Eigen::Matrix3d& H = *w_from_v[best_p][size_t(best_c)];
+        const Eigen::Matrix3d& H = *homography(*best_c, best_p);
         const double tol =
             std::max(options.on_plane_min_px, options.on_plane_sigmas * part.sigma_px);
         for (int k = 0; k < 3; ++k) {
           const int v = tri.v[k];
-          if (v == ct.v[0] || v == ct.v[1] || v == ct.v[2]) continue;
+          if (v == (*best_c)[0] || v == (*best_c)[1] || v == (*best_c)[2]) continue;
           const auto& x_w = part.x_in_w[size_t(v)];
           const Eigen::Vector3d y = H * tess.vertices[size_t(v)].x_in_src.homogeneous();
-          if (!x_w || !(y.z() > 0) || (y.hnormalized() - *x_w).norm() > tol)
+          if (!placeable[size_t(v)] || !x_w || !(y.z() > 0) || (y.hnormalized() - *x_w).norm() > tol)
             out.moved_corners[t] |= std::uint8_t(1u << k);
         }
         best = best_other;
         ++out.replanned;
+        out.placed += misplaced;
       }
+    }
+    if (untextured) {
+      ++out.untextured;
+      out.weight[t] = float(options.untextured_weight);
+      continue;
     }
     if (best < 0) continue;
     ++out.scored;

@@ -26,6 +26,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -38,14 +39,20 @@ namespace sv::mesh {
 struct ConsistencyPartner {
   cv::Mat grey;  // CV_8U image of the partner view w.
   // x_w ~ ... : F_w_from_v (x_w^T F x_v = 0), and each tessellation vertex's position in w
-  // (nullopt where w does not see the point, or for crossing vertices).
+  // where it is the image of the same scene point (nullopt where w does not see it, where the
+  // pair geometry calls the correspondence an outlier - a T-junction's peer is not the same point -
+  // and for crossing vertices). A vertex with a position in some partner is "placeable": the
+  // transfer can put it in the novel view.
   Eigen::Matrix3d F_w_from_v = Eigen::Matrix3d::Zero();
   std::vector<std::optional<Eigen::Vector2d>> x_in_w;
   double sigma_px = 1.0;  // Corner noise of the pair (its residual sigma).
 };
 
 struct ConsistencyOptions {
-  double tau_grey = 10.0;      // Grey levels: d = tau gives weight exp(-1).
+  double tau_grey = 10.0;      // Grey levels: d = tau gives weight exp(-1) ...
+  // ... or this times the median d of the triangles under their own planes, when larger (real
+  // photographs); 0: tau_grey alone.
+  double tau_median_factor = 1.5;
   int max_samples = 256;       // Per triangle (a barycentric grid).
   int min_samples = 12;        // Fewer inside both images: the triangle is not scored.
   double floor_weight = 0.05;  // Weight of a fully inconsistent triangle (still fills gaps).
@@ -56,20 +63,33 @@ struct ConsistencyOptions {
   // it to its match in the partner within max(on_plane_min_px, on_plane_sigmas * sigma_px).
   double on_plane_sigmas = 4.0;
   double on_plane_min_px = 1.5;
+  // Grey-level standard deviation (over the triangle's samples) below which a triangle is
+  // untextured: its plane cannot be confirmed by any comparison (a virtual plane across the sky
+  // matches as well as a real one), so its weight is `untextured_weight`, not 1.
+  double min_texture_grey = 2.0;
+  double untextured_weight = 0.3;
 };
 
 struct TriangleConsistency {
   std::vector<float> weight;  // Per triangle, in [floor_weight, 1]; 1 when not scored.
-  // Per triangle: the triangle whose plane (its three corners plus the epipoles) it is drawn
-  // with; itself unless plane selection chose a neighbour's. Empty = every triangle its own.
-  std::vector<int> plane;
-  // Per triangle, bit k: corner k is off that plane and is placed by its homography; the other
-  // corners keep their own novel positions (shared with the neighbours: no cracks). 0 for a
-  // triangle drawn with its own plane.
+  // Per triangle: the three placeable tessellation vertices whose plane (with the epipoles) it
+  // is drawn with; its own corners unless plane selection chose another plane: a neighbour
+  // triangle's, or - for a triangle with a corner the transfer cannot place (a T-junction, a point
+  // only this view shows) - the plane through its placeable corners and a placeable neighbour of
+  // the others. Empty = every triangle its own.
+  std::vector<std::array<int, 3>> plane;
+  // Per triangle, bit k: corner k is off that plane (or not placeable) and is placed by its
+  // homography; the other corners keep their own novel positions (shared with the neighbours: no
+  // cracks). 0 for a triangle drawn with its own plane.
   std::vector<std::uint8_t> moved_corners;
   int scored = 0;        // Triangles compared in at least one partner view.
   int inconsistent = 0;  // Scored triangles with weight below 0.5 (after plane selection).
-  int replanned = 0;     // Triangles drawn with a neighbour's plane.
+  int replanned = 0;     // Triangles drawn with another plane than their own corners'.
+  int placed = 0;        // ... of which had a corner the transfer cannot place.
+  // Triangles whose grey levels vary less than ConsistencyOptions::min_texture_grey (sky, a
+  // blank wall): no comparison can confirm their plane, so they keep `untextured_weight`.
+  int untextured = 0;
+  double tau_grey = 0.0;  // The tau used (ConsistencyOptions::tau_median_factor).
 };
 
 // `grey_v`: the source view's image (CV_8U).

@@ -1,6 +1,7 @@
 #include "core/mesh/plan_builder.h"
 
 #include <Eigen/LU>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <cmath>
 
@@ -49,6 +50,71 @@ int WalkTop(const ViewTessellation& tess, const std::vector<NovelVertex>& novel,
 }
 
 }  // namespace
+
+std::optional<PlaneDepth> PlaneDepthFromHomography(const Eigen::Matrix3d& src_from_dst,
+                                                   const DepthCameras& d,
+                                                   const Eigen::Vector2d& x_at) {
+  // X(x) = P_novel^+ x + (a . x) C_novel is the plane's point seen at novel pixel x; its image in
+  // the source is (A + e a^T) x with A = P_src P_novel^+, e = P_src C_novel. Fit H ~ alpha A +
+  // e b^T (least squares; exact for a plane homography of these cameras), a = b / alpha.
+  const Eigen::Matrix<double, 4, 3> pinv =
+      d.P_novel.transpose() * (d.P_novel * d.P_novel.transpose()).inverse();
+  const Eigen::Matrix3d A = d.P_src * pinv;
+  const Eigen::Vector3d e = d.P_src * d.C_novel;
+  const double ee = e.squaredNorm();
+  if (!(ee > 0) || !pinv.allFinite()) return std::nullopt;
+  const Eigen::Matrix3d H = src_from_dst / src_from_dst.norm();
+  const Eigen::Matrix3d Q = Eigen::Matrix3d::Identity() - e * e.transpose() / ee;
+  const Eigen::Matrix3d QA = Q * A, QH = Q * H;
+  const double aa = QA.squaredNorm();
+  if (!(aa > 0)) return std::nullopt;
+  const double alpha = (QH.array() * QA.array()).sum() / aa;
+  if (!std::isfinite(alpha) || std::abs(alpha) * std::sqrt(aa) < 1e-9)
+    return std::nullopt;
+  const Eigen::RowVector3d a = (e.transpose() * (H - alpha * A)) / (ee * alpha);
+  PlaneDepth out;
+  const double cc = d.C_novel.squaredNorm();
+  out.g = (d.C_novel.transpose() * pinv + cc * a).transpose();
+  const Eigen::Vector3d x = x_at.homogeneous();
+  const Eigen::Vector3d y = (A + e * a) * x;
+  if (!(std::abs(y.z()) > 0)) return std::nullopt;
+  const Eigen::Vector2d dx = (e.head<2>() * y.z() - y.head<2>() * e.z()) / (y.z() * y.z());
+  out.parallax_px_per_q = dx.norm() / cc;
+  if (!out.g.allFinite() || !std::isfinite(out.parallax_px_per_q)) return std::nullopt;
+  return out;
+}
+
+CornerDepth DepthOfCorrespondence(const DepthCameras& d, const Eigen::Vector2d& x_src,
+                                  const Eigen::Vector2d& x_novel) {
+  // Linear triangulation (HZ 12.2) in coordinates scaled to about unit size.
+  const double s_src = 1.0 / std::max(1.0, x_src.cwiseAbs().maxCoeff());
+  const double s_nov = 1.0 / std::max(1.0, x_novel.cwiseAbs().maxCoeff());
+  Eigen::Matrix4d A;
+  A.row(0) = s_src * x_src.x() * d.P_src.row(2) - s_src * d.P_src.row(0);
+  A.row(1) = s_src * x_src.y() * d.P_src.row(2) - s_src * d.P_src.row(1);
+  A.row(2) = s_nov * x_novel.x() * d.P_novel.row(2) - s_nov * d.P_novel.row(0);
+  A.row(3) = s_nov * x_novel.y() * d.P_novel.row(2) - s_nov * d.P_novel.row(1);
+  for (int r = 0; r < 4; ++r) {
+    const double n = A.row(r).norm();
+    if (n > 0) A.row(r) /= n;
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(A.transpose() * A);
+  Eigen::Vector4d X = es.eigenvectors().col(0);
+  CornerDepth out;
+  const double w = (d.P_novel * X).z();
+  if (!(std::abs(w) > 1e-300) || !X.allFinite()) return out;
+  X /= w;  // (P_novel X)_3 = 1.
+  const double cc = d.C_novel.squaredNorm();
+  out.q = d.C_novel.dot(X);
+  const Eigen::Vector3d y = d.P_src * X, e = d.P_src * d.C_novel;
+  if (!(std::abs(y.z()) > 0) || !(cc > 0)) return out;
+  out.parallax_px_per_q =
+      ((e.head<2>() * y.z() - y.head<2>() * e.z()) / (y.z() * y.z())).norm() / cc;
+  // In front of the novel camera: (P_novel X)_3 and the source's depth sign agree with the
+  // oriented frame (X was scaled to w = 1, so the source's w must be positive too).
+  out.valid = std::isfinite(out.q) && std::isfinite(out.parallax_px_per_q) && y.z() > 0;
+  return out;
+}
 
 std::vector<NovelVertex> NovelVerticesById(const ViewTessellation& tess,
                                            const std::unordered_map<PointId, NovelVertex>& by_id) {
@@ -158,7 +224,7 @@ double TriangleQuality(const PlanTriangle& t, double sigma_px) {
 }
 
 SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
-                           PlanDiagnostics* diagnostics) {
+                           PlanDiagnostics* diagnostics, std::vector<float>* parallax_px_per_q) {
   const ViewTessellation& tess = *request.tess;
   SourcePlan plan;
   plan.view = request.view;
@@ -167,6 +233,41 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
   counts->degenerate_dropped += tess.counts.degenerate_dropped;
   counts->tjunctions += request.tjunctions;
 
+  if (request.H_novel_from_src) {
+    // Homography mode: the whole view is one plane (or at infinity, for a pure rotation).
+    Eigen::Matrix3d H = *request.H_novel_from_src;
+    int positive = 0;
+    for (const auto& v : tess.vertices)
+      positive += (H * v.x_in_src.homogeneous()).z() > 0;
+    if (2 * positive < int(tess.vertices.size())) H = -H;
+    const Eigen::Matrix3d src_from_dst = H.inverse();
+    for (size_t t = 0; t < num_tri; ++t) {
+      PlanTriangle pt;
+      bool ok = src_from_dst.allFinite();
+      for (int k = 0; k < 3 && ok; ++k) {
+        pt.src[k] = tess.vertices[tess.triangles[t].v[k]].x_in_src;
+        const Eigen::Vector3d y = H * pt.src[k].homogeneous();
+        ok = y.z() > 0 && y.allFinite();
+        if (ok) pt.dst[k] = y.hnormalized();
+      }
+      if (!ok) {
+        ++counts->invalid;
+        if (diagnostics) diagnostics->invalid.push_back(int(t));
+        continue;
+      }
+      if (!(Orient2d(pt.dst[0], pt.dst[1], pt.dst[2]) > 0)) {  // A mirroring homography.
+        std::swap(pt.dst[1], pt.dst[2]);
+        std::swap(pt.src[1], pt.src[2]);
+      }
+      pt.src_from_dst = src_from_dst;
+      pt.source_triangle = int(t);
+      pt.quality = float(TriangleQuality(pt, 0.0)) * request.source_weight;
+      plan.triangles.push_back(pt);
+      if (parallax_px_per_q) parallax_px_per_q->push_back(-1.0f);
+      ++counts->drawn;
+    }
+    return plan;
+  }
   // Per-vertex novel positions, crossings placed from their edges.
   std::vector<NovelVertex> novel = request.novel;
   novel.resize(tess.vertices.size());
@@ -192,32 +293,34 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
     corners[o.triangle][o.corner] = o.x;
     overridden[o.triangle] = 1;
   }
-  // Triangles drawn with a neighbour's plane: their corners off it go where that plane's
-  // homography takes their source positions (w > 0: on the same side of infinity as the
-  // neighbour's own corners); corners on it keep their positions. The plane is the one scored at
-  // load, from the neighbour's own corners: results are applied after the pass, so a neighbour
-  // that is re-planned itself still lends its own plane.
+  // Triangles drawn with another plane (photo_consistency.h: a neighbour's, or one through
+  // placeable vertices around a corner the transfer cannot place): their corners off it go where
+  // that plane's homography takes their source positions (w > 0: on the same side of infinity as
+  // the plane's own vertices); corners on it keep their positions. The plane is that of its three
+  // vertices' own novel positions (not of any triangle's overrides or re-placed corners), so the
+  // result does not depend on the order of the pass.
   const Eigen::Matrix3d* F = request.F_novel_from_src ? &*request.F_novel_from_src : nullptr;
   const TriangleConsistency* tc = request.consistency;
   if (tc != nullptr && tc->plane.size() == num_tri && tc->moved_corners.size() == num_tri) {
-    std::vector<std::pair<size_t, std::array<NovelVertex, 3>>> replaced;
     for (size_t t = 0; t < num_tri; ++t) {
-      const int c = tc->plane[t];
-      if (c == int(t) || c < 0 || overridden[t] || overridden[size_t(c)]) continue;
-      const auto& nc = corners[size_t(c)];
-      if (!(nc[0].valid && nc[1].valid && nc[2].valid)) continue;
+      const std::array<int, 3>& plane = tc->plane[t];
+      if (plane == tess.triangles[t].v || overridden[t]) continue;
       std::array<Eigen::Vector2d, 3> dst, src;
-      for (int k = 0; k < 3; ++k) {
-        dst[k] = nc[k].x;
-        src[k] = tess.vertices[tess.triangles[size_t(c)].v[k]].x_in_src;
+      bool ok = true;
+      double sigma = 0.0;
+      for (int k = 0; k < 3 && ok; ++k) {
+        const NovelVertex& nv = novel[size_t(plane[k])];
+        ok = nv.valid;
+        dst[k] = nv.x;
+        src[k] = tess.vertices[size_t(plane[k])].x_in_src;
+        sigma = std::max(sigma, nv.sigma);
       }
+      if (!ok) continue;
       const auto H = TriangleSrcFromDst(dst, src, request.epipoles.src_centre_in_novel,
                                         request.epipoles.novel_centre_in_src, F);
       if (!H) continue;
       const Eigen::Matrix3d dst_from_src = H->src_from_dst.inverse();
-      const double sigma = std::max({nc[0].sigma, nc[1].sigma, nc[2].sigma});
       std::array<NovelVertex, 3> placed = corners[t];
-      bool ok = true;
       for (int k = 0; k < 3 && ok; ++k) {
         if (!(tc->moved_corners[t] >> k & 1u) && placed[k].valid) continue;
         const Eigen::Vector3d x =
@@ -225,9 +328,7 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
         ok = x.z() > 0 && x.allFinite();
         if (ok) placed[k] = {x.hnormalized(), true, sigma};
       }
-      if (ok) replaced.push_back({t, placed});
-    }
-    for (const auto& [t, placed] : replaced) {
+      if (!ok) continue;
       corners[t] = placed;
       replanned[t] = 1;
     }
@@ -245,6 +346,7 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
       VisibilityCompatibleOrder(*graph, request.epipoles.novel_centre_in_src);
   counts->order_cycles_broken += order.cycles_broken;
 
+  std::vector<std::optional<CornerDepth>> corner_depth(tess.vertices.size());
   for (int t : order.order) {
     const auto& c = corners[t];
     if (!(c[0].valid && c[1].valid && c[2].valid)) {
@@ -272,6 +374,26 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
       continue;
     }
     pt.src_from_dst = H->src_from_dst;
+    // Depth at the corners: each corner's source and novel positions triangulated in the
+    // request's frame (the plane through the three is the triangle's, and q is affine over it).
+    float parallax = 0.0f;
+    if (request.depth) {
+      bool ok = true;
+      double jsum = 0.0;
+      for (int k = 0; k < 3 && ok; ++k) {
+        const bool shared = !overridden[t] && !replanned[t];
+        const int v = tess.triangles[t].v[k];
+        const CornerDepth d = shared && corner_depth[size_t(v)].has_value()
+                                  ? *corner_depth[size_t(v)]
+                                  : DepthOfCorrespondence(*request.depth, pt.src[k], pt.dst[k]);
+        if (shared) corner_depth[size_t(v)] = d;
+        ok = d.valid;
+        pt.depth_px[k] = float(d.q);
+        jsum += d.parallax_px_per_q;
+      }
+      pt.has_depth = ok;
+      parallax = float(jsum / 3.0);
+    }
     // Projective or affine (goes beyond the paper): eq. (2) is exact for a planar piece with exact
     // corners, but corner noise enters its perspective part amplified by about 1 / sin of the
     // smallest angle between a side and the epipolar line through it (the four points are
@@ -288,18 +410,65 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
     if (tc != nullptr && tc->weight.size() == num_tri) pt.quality *= tc->weight[size_t(t)];
     pt.quality *= request.source_weight;
     plan.triangles.push_back(pt);
+    if (parallax_px_per_q) parallax_px_per_q->push_back(pt.has_depth ? parallax : -1.0f);
     ++counts->drawn;
     counts->replanned += replanned[size_t(t)];
   }
   return plan;
 }
 
-RenderPlan BuildRenderPlan(int width, int height, const std::vector<SourceRequest>& sources) {
+RenderPlan BuildRenderPlan(int width, int height, const std::vector<SourceRequest>& sources,
+                           const PlanOptions& options) {
   RenderPlan plan;
   plan.width = width;
   plan.height = height;
-  for (const auto& s : sources)
-    plan.sources.push_back(BuildSourcePlan(s, &plan.counts));
+  plan.depth_tolerance_px = float(options.depth_tolerance_px);
+  std::vector<std::vector<float>> parallax(sources.size());
+  for (size_t s = 0; s < sources.size(); ++s) {
+    plan.sources.push_back(BuildSourcePlan(sources[s], &plan.counts, nullptr, &parallax[s]));
+    const TriangleConsistency* tc = sources[s].consistency;
+    if (tc == nullptr || options.min_weight <= 0) continue;
+    SourcePlan& sp = plan.sources.back();
+    size_t kept = 0;
+    for (size_t i = 0; i < sp.triangles.size(); ++i) {
+      const int t = sp.triangles[i].source_triangle;
+      if (size_t(t) < tc->weight.size() && tc->weight[size_t(t)] < options.min_weight) {
+        ++plan.counts.distrusted;
+        --plan.counts.drawn;
+        continue;
+      }
+      sp.triangles[kept] = sp.triangles[i];
+      parallax[s][kept] = parallax[s][i];
+      ++kept;
+    }
+    sp.triangles.resize(kept);
+    parallax[s].resize(kept);
+  }
+  // One scale for the whole plan: the median parallax per unit q (keys stay affine per triangle).
+  std::vector<float> all;
+  for (const auto& p : parallax)
+    for (float v : p)
+      if (v > 0) all.push_back(v);
+  if (all.empty()) {
+    for (SourcePlan& sp : plan.sources)
+      for (PlanTriangle& t : sp.triangles)
+        t.has_depth = false;
+    return plan;
+  }
+  std::nth_element(all.begin(), all.begin() + all.size() / 2, all.end());
+  const double scale = all[all.size() / 2];
+  for (size_t s = 0; s < sources.size(); ++s) {
+    const TriangleConsistency* tc = sources[s].consistency;
+    for (PlanTriangle& t : plan.sources[s].triangles) {
+      if (!t.has_depth) continue;
+      double offset = 0.0;
+      if (tc != nullptr && options.distrust_px > 0 && size_t(t.source_triangle) < tc->weight.size())
+        offset = options.distrust_px * (1.0 - tc->weight[size_t(t.source_triangle)]) /
+                 std::max(1e-6, 1.0 - options.consistency_floor);
+      for (float& d : t.depth_px)
+        d = float(-scale * d + offset);
+    }
+  }
   return plan;
 }
 

@@ -48,6 +48,44 @@ struct CornerOverride {
   NovelVertex x;
 };
 
+// The request's projective frame, for depth between sources (goes beyond the paper, whose order
+// is per source view): the source's and the novel view's cameras in one projective reconstruction
+// (pixels of each view; x ~ P X). Depth is projective depth along the novel camera's rays,
+// q(X) = (C . X) / (P_novel X)_3: along every ray it changes monotonically with the distance to
+// the camera (a Moebius function of the ray parameter whose pole is the camera centre), and with
+// C oriented as below it INCREASES towards the camera, in any projective frame. Over the plane of
+// a triangle q is affine in novel-view pixels, so GL's screen-space interpolation of a per-vertex
+// key is exact.
+struct DepthCameras {
+  Eigen::Matrix<double, 3, 4> P_src = Eigen::Matrix<double, 3, 4>::Zero();
+  Eigen::Matrix<double, 3, 4> P_novel = Eigen::Matrix<double, 3, 4>::Zero();
+  // P_novel C = 0, signed so that X + mu C (mu > 0) moves a visible point X (oriented: positive
+  // (P X)_3 in the cameras that see it, P_novel signed the same way) towards the novel camera.
+  Eigen::Vector4d C_novel = Eigen::Vector4d::Zero();
+};
+
+// Projective depth of the plane whose homography is `src_from_dst` (x_src ~ H x_novel):
+// q(x) = g . (x, 1), and the parallax it shows in the source, |d x_src / d q| (px per unit q) at
+// novel pixel x_at. nullopt when H is not a plane homography of these cameras (numerically).
+struct PlaneDepth {
+  Eigen::Vector3d g = Eigen::Vector3d::Zero();
+  double parallax_px_per_q = 0.0;
+};
+std::optional<PlaneDepth> PlaneDepthFromHomography(const Eigen::Matrix3d& src_from_dst,
+                                                   const DepthCameras& cameras,
+                                                   const Eigen::Vector2d& x_at);
+
+// Projective depth q of the point seen at x_src in the source and x_novel in the novel view
+// (linear triangulation in the frame), and its parallax in the source per unit q. Not valid for
+// a point behind either camera or a degenerate pair of rays.
+struct CornerDepth {
+  double q = 0.0;
+  double parallax_px_per_q = 0.0;
+  bool valid = false;
+};
+CornerDepth DepthOfCorrespondence(const DepthCameras& cameras, const Eigen::Vector2d& x_src,
+                                  const Eigen::Vector2d& x_novel);
+
 struct SourceRequest {
   int view = -1;
   const ViewTessellation* tess = nullptr;
@@ -63,6 +101,13 @@ struct SourceRequest {
   // corner of it).
   const TriangleConsistency* consistency = nullptr;
   float source_weight = 1.0f;  // Factor of every triangle's quality (the pipeline's source prior).
+  // The request's projective frame (all sources of one plan share it); without it the source's
+  // triangles have no depth (PlanTriangle::has_depth).
+  std::optional<DepthCameras> depth;
+  // Homography mode (a planar scene, a pure rotation: "model only what the scene needs"): one
+  // homography maps the whole source view, so every vertex goes where it puts it and every
+  // triangle is filled by its inverse, exactly; no epipoles, order, culling or T-junctions.
+  std::optional<Eigen::Matrix3d> H_novel_from_src;
 };
 
 // Novel positions per tessellation vertex from positions by id (missing ids stay invalid).
@@ -98,10 +143,30 @@ double TriangleQuality(const PlanTriangle& triangle, double sigma_px);
 Eigen::Matrix3d AffineSrcFromDst(const PlanTriangle& triangle);
 bool AffineSuffices(const PlanTriangle& triangle, const Eigen::Vector3d& e_in_dst, double sigma_px);
 
-// One source view's part of the plan; adds to `counts`.
+// One source view's part of the plan; adds to `counts`. With request.depth, each triangle's
+// depth_px holds its RAW projective depth q at the vertices (larger = nearer) and
+// `parallax_px_per_q` (when given) gets, per emitted triangle, the parallax per unit q at its
+// centroid; BuildRenderPlan turns them into depth keys.
 SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
-                           PlanDiagnostics* diagnostics = nullptr);
+                           PlanDiagnostics* diagnostics = nullptr,
+                           std::vector<float>* parallax_px_per_q = nullptr);
 
-RenderPlan BuildRenderPlan(int width, int height, const std::vector<SourceRequest>& sources);
+struct PlanOptions {
+  // Depth keys within this many pixels of parallax are one surface (RenderPlan).
+  double depth_tolerance_px = 2.0;
+  // A triangle that photo-consistency distrusts (weight w < 1) is put behind by
+  // distrust_px * (1 - w) / (1 - floor), so that a triangle joining two surfaces (whose plane is
+  // virtual, between them) does not hide a consistent surface of another source behind it.
+  double distrust_px = 0.0;
+  float consistency_floor = 0.05f;
+  // Triangles that photo-consistency weighs below this are left out (their pixels become holes
+  // that the disocclusion fill or another source covers); 0 keeps every triangle.
+  float min_weight = 0.0f;
+};
+
+// Depth keys: q scaled by the median parallax per unit q over the plan (so that the key is in
+// pixels of parallax), negated (smaller = nearer), plus the distrust offset.
+RenderPlan BuildRenderPlan(int width, int height, const std::vector<SourceRequest>& sources,
+                           const PlanOptions& options = {});
 
 }  // namespace sv::mesh

@@ -6,6 +6,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "core/geometry/projective.h"
 #include "core/mesh/oriented_epipole.h"
 #include "core/transfer/report.h"
 #include "core/util/error.h"
@@ -16,12 +17,12 @@ namespace {
 
 // The used source that shares the most points with `view` and has F with it: the partner for
 // T-junction recovery (the paper's two-view setting), or -1.
-int TJunctionPartner(const ScenePrecomputation& pre, const TransferResult& r, int view) {
+int TJunctionPartner(const SceneGeometry& geometry, const TransferResult& r, int view) {
   int best = -1;
   size_t best_shared = 0;
   for (int w : r.views) {
     if (w == view) continue;
-    const PairGeometry* p = pre.geometry.FindPair(view, w);
+    const PairGeometry* p = geometry.FindPair(view, w);
     if (p == nullptr || !p->has_fundamental || p->degenerate) continue;
     bool in_use = false;
     for (const PairLink& l : r.pairs)
@@ -34,6 +35,89 @@ int TJunctionPartner(const ScenePrecomputation& pre, const TransferResult& r, in
     }
   }
   return best;
+}
+
+// The request's projective frame for depth between sources (plan_builder.h, DepthCameras): the
+// reconstruction of the used pair with the most seeds (its two cameras and oriented points), the
+// other used sources resected into it from the points they share with it, and the novel camera
+// fitted there (the all-seeds transfer's, else resected from the seeds). Only the used views take
+// part. Empty when no used pair has a reconstruction (homography-only scenes).
+struct DepthFrame {
+  std::map<int, Matrix34d> P_src;  // By source view, pixels.
+  Matrix34d P_novel = Matrix34d::Zero();
+  Eigen::Vector4d C_novel = Eigen::Vector4d::Zero();  // Not yet oriented (see OrientCentre).
+  bool ok = false;
+};
+
+// Resection of pixel camera P (x ~ P X) from >= 6 points, in `T`-normalized image coordinates,
+// signed so that most points have (P X)_3 > 0.
+std::optional<Matrix34d> ResectOriented(const std::vector<Eigen::Vector4d>& X,
+                                        const std::vector<Eigen::Vector2d>& x,
+                                        const Eigen::Matrix3d& T) {
+  if (X.size() < size_t(kMinSeedsResection)) return std::nullopt;
+  std::vector<Eigen::Vector2d> xn(x.size());
+  for (size_t i = 0; i < x.size(); ++i)
+    xn[i] = (T * x[i].homogeneous()).hnormalized();
+  const auto Pn = ResectDlt(X, xn);
+  if (!Pn) return std::nullopt;
+  Matrix34d P = T.inverse() * *Pn;
+  int positive = 0;
+  for (const auto& Xi : X)
+    positive += (P * Xi).z() > 0;
+  if (2 * positive < int(X.size())) P = -P;
+  return P;
+}
+
+DepthFrame BuildDepthFrame(const Scene& scene, const SceneGeometry& geometry,
+                           const TransferResult& r, const SeedsDocument& doc) {
+  DepthFrame f;
+  const PairLink* best = nullptr;
+  for (const PairLink& l : r.pairs) {
+    const PairGeometry* g = geometry.FindPair(l.view_a, l.view_b);
+    if (g == nullptr || !g->HasReconstruction()) continue;
+    if (best == nullptr || l.seeds > best->seeds) best = &l;
+  }
+  if (best == nullptr) return f;
+  const PairGeometry& g = *geometry.FindPair(best->view_a, best->view_b);
+  f.P_src[g.view_a] = g.P_a;
+  f.P_src[g.view_b] = g.P_b;
+  // The novel camera in this frame, signed so that the seeds are in front of it.
+  std::vector<Eigen::Vector4d> Xs;
+  std::vector<Eigen::Vector2d> xs;
+  for (const Seed& seed : doc.seeds)
+    if (const auto j = g.Find(seed.id); j && g.points[*j].inlier) {
+      Xs.push_back(g.X[*j]);
+      xs.emplace_back(seed.x, seed.y);
+    }
+  if (!best->P_novel.isZero()) {
+    f.P_novel = best->P_novel;
+    int positive = 0;
+    for (const auto& X : Xs)
+      positive += (f.P_novel * X).z() > 0;
+    if (2 * positive < int(Xs.size())) f.P_novel = -f.P_novel;
+  } else {
+    const auto P = ResectOriented(Xs, xs, r.T_novel);
+    if (!P) return f;
+    f.P_novel = *P;
+  }
+  f.C_novel = CameraCentre(f.P_novel);
+  // Other used sources: resected from the frame's points they see.
+  for (int v : r.views) {
+    if (f.P_src.count(v)) continue;
+    std::vector<Eigen::Vector4d> X;
+    std::vector<Eigen::Vector2d> x;
+    const SceneView& sv = scene.views[size_t(v)];
+    for (size_t j = 0; j < g.points.size(); ++j) {
+      if (!g.points[j].inlier) continue;
+      const auto i = geometry.views[size_t(v)].Find(g.points[j].id);
+      if (!i) continue;
+      X.push_back(g.X[j]);
+      x.emplace_back(sv.points[size_t(*i)].x, sv.points[size_t(*i)].y);
+    }
+    if (const auto P = ResectOriented(X, x, geometry.views[size_t(v)].T)) f.P_src[v] = *P;
+  }
+  f.ok = f.C_novel.allFinite() && f.C_novel.squaredNorm() > 0;
+  return f;
 }
 
 }  // namespace
@@ -69,11 +153,14 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
   m->view = view;
   m->views = views;
   const SceneView& full = scene.views[size_t(view)];
-  // Keep the points another used view shares (transferable) and those of excluded regions.
+  // Keep the points another used view shares (transferable) and those of excluded regions; with
+  // keep_all_points every point (the others are placed by a neighbouring plane, photo_consistency.h,
+  // and keep their edges in the triangulation: an occluder's outline through a T-junction only
+  // this view shows).
   std::unordered_set<PointId> keep;
   for (const ViewPoint& p : full.points)
     for (int w : views)
-      if (w != view && geometry.views[size_t(w)].Find(p.id)) {
+      if (options_.keep_all_points || (w != view && geometry.views[size_t(w)].Find(p.id))) {
         keep.insert(p.id);
         break;
       }
@@ -125,9 +212,13 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
       p.F_w_from_v = *F_w_from_v;
       p.x_in_w.resize(m->tess.vertices.size());
       const SceneView& sw = scene.views[size_t(w)];
+      const PairGeometry* pair = geometry.FindPair(view, w);
       for (size_t i = 0; i < m->tess.vertices.size(); ++i) {
         const auto& tv = m->tess.vertices[i];
         if (!tv.is_scene_point) continue;
+        // Only the image of the same scene point: the pair's inliers (a T-junction's peer is not).
+        const auto j = pair ? pair->Find(tv.id) : std::nullopt;
+        if (!j || !pair->points[*j].inlier) continue;
         if (const auto k = geometry.views[size_t(w)].Find(tv.id))
           p.x_in_w[i] = Eigen::Vector2d(sw.points[size_t(*k)].x, sw.points[size_t(*k)].y);
       }
@@ -156,6 +247,56 @@ std::size_t SourceMeshCache::Bytes() const {
   return bytes;
 }
 
+std::shared_ptr<const SceneSubset> SceneSubsetCache::Get(const Scene& scene,
+                                                         std::vector<int> views) const {
+  std::sort(views.begin(), views.end());
+  views.erase(std::unique(views.begin(), views.end()), views.end());
+  int with_images = 0;
+  for (int v : views) {
+    if (v < 0 || v >= int(scene.views.size()))
+      throw std::logic_error("SceneSubsetCache::Get: not a view");
+    with_images += !scene.views[size_t(v)].pixels.empty();
+  }
+  if (with_images < 2) return nullptr;
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (size_t i = 0; i < cache_.size(); ++i)
+    if (cache_[i]->views == views) {
+      auto hit = cache_[i];
+      cache_.erase(cache_.begin() + long(i));
+      cache_.push_back(hit);
+      return hit;
+    }
+  const auto t0 = SteadyClock::now();
+  auto sub = std::make_shared<SceneSubset>();
+  sub->views = views;
+  sub->scene = scene;  // cv::Mat images are shared, not copied.
+  // Corners a view detected but no track uses (the VGG importer keeps them): candidates too.
+  std::vector<std::vector<ViewPoint>> unmatched(scene.views.size());
+  for (int v : views)
+    if (auto it = scene.views[size_t(v)].extra.find("unmatched_corners");
+        it != scene.views[size_t(v)].extra.end() && it->is_array())
+      for (const auto& c : *it)
+        if (c.is_array() && c.size() == 2 && c[0].is_number() && c[1].is_number())
+          unmatched[size_t(v)].push_back({0, c[0].get<double>(), c[1].get<double>()});
+  matching::GuidedMatchingOptions mo = options_.matching;
+  mo.views = views;
+  const matching::DensifyReport report = matching::DensifyScene(&sub->scene, unmatched, mo);
+  sub->observations_added = report.observations_added;
+  sub->points_added = report.points_added;
+  sub->geometry = ComputeSceneGeometry(sub->scene, options_.geometry);
+  sub->meshes = std::make_shared<SourceMeshCache>(options_);
+  sub->build_ms = MsBetween(t0, SteadyClock::now());
+  cache_.push_back(sub);
+  while (cache_.size() > std::max<size_t>(1, options_.max_subsets))
+    cache_.erase(cache_.begin());
+  return sub;
+}
+
+std::size_t SceneSubsetCache::size() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return cache_.size();
+}
+
 ScenePrecomputation PrecomputeScene(const Scene& scene, const PrecomputeOptions& options) {
   ScenePrecomputation pre;
   const auto t0 = SteadyClock::now();
@@ -169,20 +310,42 @@ ScenePrecomputation PrecomputeScene(const Scene& scene, const PrecomputeOptions&
     pre.meshes->Get(scene, pre.geometry, v, all);
   pre.geometry_ms = MsBetween(t0, t1);
   pre.mesh_ms = MsBetween(t1, SteadyClock::now());
+  if (options.densify) pre.subsets = std::make_shared<SceneSubsetCache>(options);
   return pre;
 }
 
-NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
+NovelViewPlan PlanNovelView(const Scene& loaded, const ScenePrecomputation& pre,
                             const nlohmann::json& seeds_document, NovelViewOptions options,
                             const std::string& source) {
-  if (pre.geometry.views.size() != scene.views.size() || !pre.meshes)
+  if (pre.geometry.views.size() != loaded.views.size() || !pre.meshes)
     throw std::logic_error("PlanNovelView: the precomputation belongs to another scene");
   NovelViewPlan out;
   const auto t0 = SteadyClock::now();
   const SeedsDocument doc = ParseSeedsDocument(seeds_document, source);
   if (doc.method) options.transfer.method = ParseTransferMethod(*doc.method);
   if (doc.sources && options.transfer.sources.empty()) options.transfer.sources = *doc.sources;
-  out.transfer = Transfer(scene, pre.geometry, doc, options.transfer);
+  // The scene densified among the views this request uses (named, else the automatic choice on
+  // the scene as loaded), when densifying is on.
+  const Scene* sc = &loaded;
+  const SceneGeometry* geo = &pre.geometry;
+  const SourceMeshCache* mesh_cache = pre.meshes.get();
+  double densify_ms = -1.0;
+  if (pre.subsets && options.densify) {
+    std::vector<int> used = options.transfer.sources;
+    if (used.empty()) used = Transfer(loaded, pre.geometry, doc, options.transfer).views;
+    const auto td = SteadyClock::now();
+    out.subset = pre.subsets->Get(loaded, used);
+    densify_ms = MsBetween(td, SteadyClock::now());
+    if (out.subset) {
+      sc = &out.subset->scene;
+      geo = &out.subset->geometry;
+      mesh_cache = out.subset->meshes.get();
+      options.transfer.sources = out.subset->views;
+    }
+  }
+  const Scene& scene = *sc;
+  const SceneGeometry& geometry = *geo;
+  out.transfer = Transfer(scene, geometry, doc, options.transfer);
   const TransferResult& r = out.transfer;
   out.warnings = r.warnings;
   const auto t1 = SteadyClock::now();
@@ -197,7 +360,7 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
   double sigma_seed = 0.0;
   int pairs_in_use = 0;
   for (const PairLink& l : r.pairs)
-    if (const PairGeometry* g = pre.geometry.FindPair(l.view_a, l.view_b)) {
+    if (const PairGeometry* g = geometry.FindPair(l.view_a, l.view_b)) {
       sigma_seed += g->sigma_px;
       ++pairs_in_use;
     }
@@ -214,6 +377,7 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
       v.sigma = 1.0 / std::sqrt(wt + ws);
     }
 
+  const DepthFrame frame = options.depth ? BuildDepthFrame(scene, geometry, r, doc) : DepthFrame{};
   std::vector<mesh::SourceRequest> requests;
   std::vector<std::shared_ptr<const SourceMesh>> meshes;  // Keeps the requests' pointers alive.
   std::vector<double> parallax;                           // Per request, px (-1: unknown).
@@ -229,7 +393,7 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
             options.draw_sources.end())
       continue;
     const SceneView& view = scene.views[size_t(v)];
-    meshes.push_back(pre.meshes->Get(scene, pre.geometry, v, r.views));
+    meshes.push_back(mesh_cache->Get(scene, geometry, v, r.views));
     const SourceMesh& m = *meshes.back();
     mesh::SourceRequest req;
     req.view = v;
@@ -238,11 +402,19 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
     req.consistency = &m.consistency;
     req.F_novel_from_src = link.F_novel_from_src;
     req.novel = mesh::NovelVerticesById(*req.tess, by_id);
+    if (link.H_novel_from_src) {
+      // Planar scene or pure rotation: the seeds' homography maps the whole view.
+      req.H_novel_from_src = link.H_novel_from_src;
+      parallax.push_back(0.0);
+      out.epipoles.emplace_back();
+      requests.push_back(std::move(req));
+      continue;
+    }
 
     // Orientation from the seeds this view shows (observed positions in both images).
     std::vector<Eigen::Vector2d> xs, xn;
     for (const Seed& s : doc.seeds) {
-      const auto i = pre.geometry.views[size_t(v)].Find(s.id);
+      const auto i = geometry.views[size_t(v)].Find(s.id);
       if (!i) continue;
       xs.emplace_back(view.points[size_t(*i)].x, view.points[size_t(*i)].y);
       xn.emplace_back(s.x, s.y);
@@ -289,13 +461,13 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
           "painter's order may be reversed");
 
     if (options.tjunctions) {
-      const int w = TJunctionPartner(pre, r, v);
+      const int w = TJunctionPartner(geometry, r, v);
       const auto it = w < 0 ? m.tjunctions.end() : m.tjunctions.find(w);
       if (it != m.tjunctions.end() && !it->second.empty()) {
         const mesh::TransferFn transfer =
             [&, v, w](const Eigen::Vector2d& x_s,
                       const Eigen::Vector2d& x_o) -> std::optional<mesh::NovelVertex> {
-          const auto p = TransferCorrespondence(r, pre.geometry, v, x_s, w, x_o);
+          const auto p = TransferCorrespondence(r, geometry, v, x_s, w, x_o);
           if (!p || !p->valid) return std::nullopt;
           return mesh::NovelVertex{p->x, true, p->sigma};
         };
@@ -304,8 +476,29 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
                                                  link.F_novel_from_src, transfer);
       }
     }
+    if (frame.ok)
+      if (auto it = frame.P_src.find(v); it != frame.P_src.end()) {
+        mesh::DepthCameras d;
+        d.P_src = it->second;
+        d.P_novel = frame.P_novel;
+        d.C_novel = frame.C_novel;
+        req.depth = d;
+      }
     out.epipoles.push_back(req.epipoles);
     requests.push_back(std::move(req));
+  }
+  // Orient the novel centre by the best-supported oriented epipole of a source in the frame (the
+  // image of the centre in that source, with the sign that says in front or behind).
+  {
+    const mesh::SourceRequest* ref = nullptr;
+    for (const auto& q : requests)
+      if (q.depth && (ref == nullptr || q.epipoles.support > ref->epipoles.support)) ref = &q;
+    if (ref != nullptr) {
+      const Eigen::Vector3d e = ref->depth->P_src * ref->depth->C_novel;
+      const double sign = e.dot(ref->epipoles.novel_centre_in_src) < 0 ? -1.0 : 1.0;
+      for (auto& q : requests)
+        if (q.depth) q.depth->C_novel *= sign;
+    }
   }
   // Source prior: quality scales with (least parallax + e) / (this source's parallax + e), so the
   // nearest source wins ties and a farther one still wins where its triangles are consistent and
@@ -322,12 +515,14 @@ NovelViewPlan PlanNovelView(const Scene& scene, const ScenePrecomputation& pre,
   }
   for (size_t k = 0; k < requests.size(); ++k)
     out.source_weight.push_back(requests[k].source_weight), out.parallax_px.push_back(parallax[k]);
-  out.plan = mesh::BuildRenderPlan(doc.width, doc.height, requests);
+  out.plan = mesh::BuildRenderPlan(doc.width, doc.height, requests, options.plan);
   const int width = options.width > 0 ? options.width : doc.width;
   const int height = options.height > 0 ? options.height : doc.height;
   if (width != doc.width || height != doc.height) ScalePlan(&out.plan, width, height);
   const auto t2 = SteadyClock::now();
-  out.timing_ms = {{"transfer", MsBetween(t0, t1)}, {"plan", MsBetween(t1, t2)}};
+  out.timing_ms = {{"transfer", MsBetween(t0, t1) - std::max(0.0, densify_ms)},
+                   {"plan", MsBetween(t1, t2)}};
+  if (densify_ms >= 0) out.timing_ms.push_back({"densify", densify_ms});
   return out;
 }
 
@@ -363,7 +558,8 @@ nlohmann::json TriangleCountsToJson(const TriangleCounts& c) {
           {"order_cycles_broken", c.order_cycles_broken},
           {"degenerate_dropped", c.degenerate_dropped},
           {"replanned", c.replanned},
-          {"invalid", c.invalid}};
+          {"invalid", c.invalid},
+          {"distrusted", c.distrusted}};
 }
 
 nlohmann::json NovelViewReport(const NovelViewPlan& plan, const TimingList& timing) {

@@ -19,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/matching/guided_matching.h"
 #include "core/mesh/photo_consistency.h"
 #include "core/mesh/plan_builder.h"
 #include "core/mesh/tessellation.h"
@@ -36,10 +37,19 @@ using TimingList = std::vector<std::pair<std::string, double>>;
 
 struct PrecomputeOptions {
   SceneGeometryOptions geometry;
+  // Densify among the views a request uses (SceneSubsetCache), when the scene's images are
+  // decoded: more corners for the meshes, nothing from a view outside the set.
+  bool densify = true;
+  matching::GuidedMatchingOptions matching;
+  size_t max_subsets = 8;  // Densified subsets kept (least recently used dropped).
   mesh::TessellationOptions tessellation;
   mesh::TJunctionOptions tjunction;
   mesh::ConsistencyOptions consistency;
   bool photo_consistency = true;  // Off: every triangle weighs 1 (comparisons).
+  // Triangulate every point of a view, not only those another used view shares (the others are
+  // placed by a neighbouring plane; photo_consistency.h). Off: measured worse (more holes and
+  // points placed on wrong planes) on the synthetic occlusion scenes.
+  bool keep_all_points = false;
 };
 
 // One source view's mesh for one set of used source views: what is triangulated is the view's
@@ -79,12 +89,44 @@ class SourceMeshCache {
   mutable std::vector<cv::Mat> grey_;  // The views' grey images (photo-consistency), lazily.
 };
 
+// The scene densified among one set of used views (core/matching: corners of those views, tracked
+// points and the unmatched corners a scene keeps under "unmatched_corners", matched into each
+// other along epipolar lines), with its pair geometry and meshes. Built the first time a request
+// uses that set of views (the densification's cost is the first request's; the report says it),
+// so a view outside the set - one rendered to be compared with its own photograph - takes no part
+// in it: "model only what the request needs".
+struct SceneSubset {
+  std::vector<int> views;
+  Scene scene;  // All views (indices kept), those of `views` densified; images shared.
+  SceneGeometry geometry;
+  std::shared_ptr<SourceMeshCache> meshes;
+  int observations_added = 0;
+  int points_added = 0;
+  double build_ms = 0.0;
+};
+
+// Thread-safe, bounded cache of SceneSubset by set of views (one builds, the others wait).
+class SceneSubsetCache {
+ public:
+  explicit SceneSubsetCache(const PrecomputeOptions& options) : options_(options) {}
+  // nullptr when fewer than two of `views` have decoded images (nothing to match).
+  std::shared_ptr<const SceneSubset> Get(const Scene& scene, std::vector<int> views) const;
+  std::size_t size() const;
+
+ private:
+  PrecomputeOptions options_;
+  mutable std::mutex mutex_;
+  mutable std::vector<std::shared_ptr<const SceneSubset>> cache_;  // Most recently used last.
+};
+
 // Computed once per scene (scene load), read-only afterwards apart from the mesh cache's own
 // locking: safe to share between threads.
 struct ScenePrecomputation {
   SceneGeometry geometry;  // F, epipoles, residuals per pair.
   // Meshes per (view, used views); at load, every view's mesh for the set of all views.
   std::shared_ptr<SourceMeshCache> meshes;
+  // Densified subsets by used views (PrecomputeOptions::densify); null when off.
+  std::shared_ptr<SceneSubsetCache> subsets;
   double geometry_ms = 0.0;
   double mesh_ms = 0.0;  // The meshes built at load.
 };
@@ -103,6 +145,13 @@ struct NovelViewOptions {
   bool fuse_seeds = true;
   // Scale each source's triangle qualities by its parallax against the novel view (nearest 1).
   bool source_prior = true;
+  // Plan on the scene densified among the used views (ScenePrecomputation::subsets), when the
+  // precomputation has them.
+  bool densify = true;
+  // Depth between sources (plan_builder.h DepthCameras): the request's projective frame gives every
+  // triangle a depth key, so the renderer can resolve occlusion between sources.
+  bool depth = false;
+  mesh::PlanOptions plan;
   // Source views whose triangles are drawn; empty = every view the transfer used. A subset keeps
   // the transfer's geometry (all views) and changes only the texture sources (comparisons).
   std::vector<int> draw_sources;
@@ -116,7 +165,9 @@ struct NovelViewPlan {
   std::vector<float> source_weight;   // The source prior per plan source (1 without it).
   std::vector<double> parallax_px;    // Homography residual of its seeds (-1: unknown).
   std::vector<std::string> warnings;  // Transfer warnings plus the plan's.
-  TimingList timing_ms;               // "transfer", "plan".
+  TimingList timing_ms;               // "transfer", "plan" (and "densify" when it ran).
+  // The densified subset the request was planned on (null: the scene as loaded).
+  std::shared_ptr<const SceneSubset> subset;
 };
 
 // Parses the document (InputError), transfers (GeometryError refusals as in Transfer), builds the

@@ -66,11 +66,18 @@ RenderedNovelView RenderNovelView(render::Renderer& renderer, const render::Scen
                                   const NovelViewPlan& plan,
                                   const NovelViewOutputOptions& options) {
   RenderedNovelView out;
-  render::RenderResult r = renderer.Render(plan.plan, textures, options.render);
+  render::RenderOptions ro = options.render;
+  ro.read_depth = ro.read_depth || options.fill_holes;
+  render::RenderResult r = renderer.Render(plan.plan, textures, ro);
   out.stats = r.stats;
   out.timing_ms.push_back({"draw", r.timing.vertices_ms + r.timing.draw_ms});
   out.timing_ms.push_back({"readback", r.timing.readback_ms});
   out.bgra = std::move(r.bgra);
+  if (options.fill_holes) {
+    const auto t0 = SteadyClock::now();
+    out.filled_pixels = render::FillHoles(out.bgra, r.depth, options.hole_fill);
+    out.timing_ms.push_back({"fill", MsSince(t0)});
+  }
   if (options.overlay.any()) {
     const auto t0 = SteadyClock::now();
     DrawOverlays(out.bgra, renderer, plan, options.overlay, &out);

@@ -11,6 +11,7 @@
 
 #include "core/codec/codec.h"
 #include "core/pipeline/novel_view.h"
+#include "core/render/hole_fill.h"
 #include "core/render/overlay.h"
 #include "core/render/renderer.h"
 #include "core/render/scene_textures.h"
@@ -19,6 +20,9 @@ namespace sv {
 
 struct NovelViewOutputOptions {
   render::RenderOptions render;
+  // Fill disocclusion holes from the background beside them (core/render/hole_fill.h).
+  bool fill_holes = true;
+  render::HoleFillOptions hole_fill;
   render::OverlaySet overlay;
   codec::EncodeOptions encode;
   bool encode_image = true;  // false: stop after readback (and overlays).
@@ -32,6 +36,7 @@ struct RenderedNovelView {
   // Overlay figures (when the gap overlay ran): pixels painted as gap / overlap, all sources.
   int gap_pixels = 0;
   int overlap_pixels = 0;
+  int filled_pixels = 0;  // Disocclusion fill.
 };
 
 // Throws what Renderer::Render and EncodeImage throw (InputError for bad options, GlError).

@@ -20,6 +20,14 @@ struct PlanTriangle {
   Eigen::Matrix3d src_from_dst = Eigen::Matrix3d::Identity();
   std::int32_t source_triangle = -1;  // Index into the source view's tessellation.
   float quality = 1.0f;  // Higher is better; used to choose between sources (render module).
+  // Nearness to the novel camera at the three vertices (has_depth): a depth key in pixels of
+  // parallax, SMALLER = NEARER, comparable between all triangles of all sources of the plan,
+  // affine in novel-view pixels over the triangle (projective depth of the triangle's plane, the
+  // plan builder's DepthCameras), plus the triangle's distrust (photo-inconsistency) as a
+  // constant offset. Without depth (a source with no camera in the request's projective frame:
+  // homography-only scenes) the renderer ranks the triangle behind every triangle with depth.
+  std::array<float, 3> depth_px = {0.0f, 0.0f, 0.0f};
+  bool has_depth = false;
 };
 
 struct SourcePlan {
@@ -41,6 +49,8 @@ struct TriangleCounts {
   // Not drawable: a corner that could not be placed in the novel view, or a triangle whose
   // homography is degenerate or would send part of it through infinity.
   int invalid = 0;
+  // Left out because photo-consistency distrusts them (PlanOptions::min_weight).
+  int distrusted = 0;
 };
 
 struct RenderPlan {
@@ -48,6 +58,9 @@ struct RenderPlan {
   int height = 0;
   std::vector<SourcePlan> sources;
   TriangleCounts counts;
+  // Two surfaces whose depth keys differ by less than this (px of parallax) are taken for the
+  // same surface: the better-sampled source wins there, not the nearer one (render module).
+  float depth_tolerance_px = 2.0f;
 };
 
 }  // namespace sv

@@ -3,5 +3,6 @@
 find_package(OpenGL REQUIRED COMPONENTS EGL)
 sv_add_library(sv_render
   SOURCES gl_api.cc gl_context.cc gl_objects.cc scene_textures.cc renderer.cc overlay.cc
+          hole_fill.cc
   DEPS sv_plan sv_scene sv_util OpenGL::EGL opencv_core Eigen3::Eigen
   PRIVATE_DEPS opencv_imgproc ${CMAKE_DL_LIBS})

@@ -26,26 +26,31 @@ struct Vertex {
   float q[3];     // Homogeneous texture coordinate, TexcoordFromPixel * H * (dst, 1).
   float quality;  // PlanTriangle::quality (flat).
   float det;      // det(H) for H scaled like q, so |det| / q.z^3 = source px per novel px.
+  float depth;    // PlanTriangle::depth_px (affine in screen space), or the plan's far key.
 };
-static_assert(sizeof(Vertex) == 7 * sizeof(float));
+static_assert(sizeof(Vertex) == 8 * sizeof(float));
 
-constexpr GLuint kAttribNdc = 0, kAttribQ = 1, kAttribQuality = 2, kAttribDet = 3;
+constexpr GLuint kAttribNdc = 0, kAttribQ = 1, kAttribQuality = 2, kAttribDet = 3,
+                 kAttribDepth = 4;
 
 const char* kDrawVertex = R"(
 in vec2 ndc;
 in vec3 q_in;
 in float quality_in;
 in float det_in;
+in float depth_in;
 // noperspective: q is affine in window coordinates, so linear interpolation in screen space is the
 // exact homography. Not `centroid`: a pixel on an edge shared by two triangles of one plane must
 // be sampled at its centre by both, or the MSAA resolve mixes two off-centre samples and every
 // internal edge of a tessellated face shows as a seam (the exactness test covers the diagonal).
 noperspective out vec3 q;
+noperspective out float depth_px;
 flat out float quality;
 flat out float det;
 void main() {
   gl_Position = vec4(ndc, 0.0, 1.0);
   q = q_in;
+  depth_px = depth_in;
   quality = quality_in;
   det = det_in;
 }
@@ -54,7 +59,15 @@ void main() {
 const char* kDrawFragment = R"(
 uniform sampler2D source;
 uniform bool weight_by_sampling;
+// Depth keys (kBestQuality with a plan that has depth): key = (depth_px + tolerance_px * (1 -
+// quality) - depth_lo) * depth_scale, in [0, 1], less is nearer.
+uniform bool depth_keys;
+uniform float depth_lo;
+uniform float depth_scale;
+uniform float tolerance_px;
+uniform float quality_ref;  // The plan's best triangle quality: qualities count relative to it.
 noperspective in vec3 q;
+noperspective in float depth_px;
 flat in float quality;
 flat in float det;
 out vec4 color;
@@ -65,7 +78,12 @@ void main() {
   float density = abs(det) / (q.z * q.z * q.z);
   float q_fragment = weight_by_sampling ? quality * min(density, 1.0) : quality;
   quality_out = vec4(q_fragment);
-  gl_FragDepth = 1.0 / (2.0 + max(q_fragment, 0.0));  // kBestQuality: less is better, < 1.
+  if (depth_keys) {
+    float key = depth_px + tolerance_px * (1.0 - clamp(q_fragment / quality_ref, 0.0, 1.0));
+    gl_FragDepth = clamp((key - depth_lo) * depth_scale, 0.0, 1.0);
+  } else {
+    gl_FragDepth = 1.0 / (2.0 + max(q_fragment, 0.0));  // kBestQuality: less is better, < 1.
+  }
 }
 )";
 
@@ -199,6 +217,8 @@ const char* TextureFilterName(TextureFilter filter) {
 struct Renderer::Impl {
   GlProgram draw_program, count_program;
   GLint u_source = -1, u_weight_by_sampling = -1;
+  GLint u_depth_keys = -1, u_depth_lo = -1, u_depth_scale = -1, u_tolerance_px = -1,
+        u_quality_ref = -1;
   struct Composite {
     GlProgram program;
     GLint u_layers = -1, u_qualities = -1;
@@ -221,11 +241,18 @@ struct Renderer::Impl {
   GlFramebuffer resolve_fbo;
   GlFramebuffer out_fbo;
   GlRenderbuffer out_color;
+  GlFramebuffer depth_fbo;  // Single-sample depth, for reading the depth keys back.
+  GlRenderbuffer depth_rb;
+  int depth_width = 0, depth_height = 0;
   GlFramebuffer count_fbo;
   GlRenderbuffer count_color;
   int count_width = 0, count_height = 0;
 
   std::vector<Vertex> vertex_data;
+  // Depth keys of the last BuildVertices: range over the triangles with depth (empty: none).
+  bool has_depth = false;
+  float depth_lo = 0.0f, depth_hi = 0.0f;
+  float quality_max = 0.0f;
 
   void EnsureTargets(int w, int h, int s, bool need_quality, bool need_stencil, int layers);
   void EnsureCountTarget(int w, int h);
@@ -339,8 +366,24 @@ std::vector<SourceRange> Renderer::Impl::BuildVertices(const RenderPlan& plan,
   ranges.reserve(plan.sources.size());
   vertex_data.clear();
   size_t total = 0;
-  for (const SourcePlan& s : plan.sources)
+  has_depth = false;
+  quality_max = 0.0f;
+  for (const SourcePlan& s : plan.sources) {
     total += s.triangles.size();
+    for (const PlanTriangle& t : s.triangles) {
+      if (std::isfinite(t.quality)) quality_max = std::max(quality_max, t.quality);
+      if (!t.has_depth) continue;
+      for (float d : t.depth_px) {
+        if (!std::isfinite(d)) continue;
+        depth_lo = has_depth ? std::min(depth_lo, d) : d;
+        depth_hi = has_depth ? std::max(depth_hi, d) : d;
+        has_depth = true;
+      }
+    }
+  }
+  // Triangles without depth rank behind every triangle with depth (and among themselves by
+  // quality through the tolerance term).
+  const float far_key = depth_hi + 2.0f * std::max(1.0f, plan.depth_tolerance_px);
   vertex_data.reserve(3 * total);
 
   for (const SourcePlan& source : plan.sources) {
@@ -381,11 +424,14 @@ std::vector<SourceRange> Renderer::Impl::BuildVertices(const RenderPlan& plan,
       for (int i = 0; i < 3; ++i) {
         const Eigen::Vector3d p = ndc_from_dst * tri.dst[i].homogeneous();
         const Eigen::Vector3d q = texcoord_from_src * hx[i];
+        const float depth =
+            tri.has_depth && std::isfinite(tri.depth_px[i]) ? tri.depth_px[i] : far_key;
         vertex_data.push_back(
             {{static_cast<float>(p.x()), static_cast<float>(p.y())},
              {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())},
              tri.quality,
-             det});
+             det,
+             depth});
       }
       const Eigen::Vector2d e1 = tri.dst[1] - tri.dst[0], e2 = tri.dst[2] - tri.dst[0];
       const double area = 0.5 * std::abs(e1.x() * e2.y() - e1.y() * e2.x());
@@ -413,10 +459,16 @@ Renderer::Renderer(GlContext& context) : context_(context), impl_(std::make_uniq
                                 {{"ndc", kAttribNdc},
                                  {"q_in", kAttribQ},
                                  {"quality_in", kAttribQuality},
-                                 {"det_in", kAttribDet}},
+                                 {"det_in", kAttribDet},
+                                 {"depth_in", kAttribDepth}},
                                 {{"color", 0}, {"quality_out", 1}});
   m.u_source = gl.GetUniformLocation(m.draw_program.id(), "source");
   m.u_weight_by_sampling = gl.GetUniformLocation(m.draw_program.id(), "weight_by_sampling");
+  m.u_depth_keys = gl.GetUniformLocation(m.draw_program.id(), "depth_keys");
+  m.u_depth_lo = gl.GetUniformLocation(m.draw_program.id(), "depth_lo");
+  m.u_depth_scale = gl.GetUniformLocation(m.draw_program.id(), "depth_scale");
+  m.u_tolerance_px = gl.GetUniformLocation(m.draw_program.id(), "tolerance_px");
+  m.u_quality_ref = gl.GetUniformLocation(m.draw_program.id(), "quality_ref");
   m.count_program = BuildProgram("coverage count", kCountVertex, kCountFragment,
                                  {{"ndc", kAttribNdc}}, {{"count", 0}});
 
@@ -437,6 +489,9 @@ Renderer::Renderer(GlContext& context) : context_(context), impl_(std::make_uniq
                          offset(offsetof(Vertex, quality)));
   gl.EnableVertexAttribArray(kAttribDet);
   gl.VertexAttribPointer(kAttribDet, 1, GL_FLOAT, GL_FALSE, kStride, offset(offsetof(Vertex, det)));
+  gl.EnableVertexAttribArray(kAttribDepth);
+  gl.VertexAttribPointer(kAttribDepth, 1, GL_FLOAT, GL_FALSE, kStride,
+                         offset(offsetof(Vertex, depth)));
   gl.BindVertexArray(m.count_vao.id());
   gl.EnableVertexAttribArray(kAttribNdc);
   gl.VertexAttribPointer(kAttribNdc, 2, GL_FLOAT, GL_FALSE, kStride, offset(offsetof(Vertex, ndc)));
@@ -538,6 +593,18 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
   gl.UseProgram(m.draw_program.id());
   gl.Uniform1i(m.u_source, 0);
   gl.Uniform1i(m.u_weight_by_sampling, options.weight_by_sampling ? 1 : 0);
+  // Depth keys: nearest surface first, the better-sampled source within the tolerance.
+  const bool depth_keys =
+      options.composition == Composition::kBestQuality && options.depth_test && m.has_depth;
+  gl.Uniform1i(m.u_depth_keys, depth_keys ? 1 : 0);
+  {
+    const float tol = std::max(0.0f, plan.depth_tolerance_px);
+    const float lo = m.depth_lo - 1.0f, hi = m.depth_hi + 3.0f * std::max(1.0f, tol) + tol + 1.0f;
+    gl.Uniform1f(m.u_depth_lo, lo);
+    gl.Uniform1f(m.u_depth_scale, 1.0f / std::max(1e-6f, hi - lo));
+    gl.Uniform1f(m.u_tolerance_px, tol);
+    gl.Uniform1f(m.u_quality_ref, std::max(1e-6f, m.quality_max));
+  }
   gl.BindVertexArray(m.draw_vao.id());
   gl.ActiveTexture(GL_TEXTURE0);
   const float anisotropy =
@@ -620,6 +687,7 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
       gl.DepthFunc(GL_LESS);
       gl.DepthMask(GL_TRUE);
       gl.StencilOp(GL_KEEP, GL_REPLACE, GL_REPLACE);
+      if (depth_keys && !options.topmost_per_source) gl.Disable(GL_STENCIL_TEST);
       for (int i = 0; i < num_sources; ++i) {
         gl.StencilFunc(GL_NOTEQUAL, i + 1, 0xff);
         draw_source(ranges[i]);
@@ -652,6 +720,21 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
     gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
     gl.DrawBuffers(1, color_only);
     blit();
+    if (options.read_depth && depth_stencil) {
+      if (!m.depth_rb || m.depth_width != plan.width || m.depth_height != plan.height) {
+        AllocRenderbuffer(&m.depth_rb, GL_DEPTH24_STENCIL8, 1, plan.width, plan.height);
+        m.depth_fbo = GlFramebuffer::Create();
+        gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, m.depth_fbo.id());
+        gl.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
+                                   m.depth_rb.id());
+        gl.DrawBuffers(1, color_only);
+        m.depth_width = plan.width, m.depth_height = plan.height;
+      }
+      gl.BindFramebuffer(GL_READ_FRAMEBUFFER, m.ms_fbo.id());
+      gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, m.depth_fbo.id());
+      gl.BlitFramebuffer(0, 0, plan.width, plan.height, 0, 0, plan.width, plan.height,
+                         GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+    }
   }
   if (any_without_mipmaps && filter != TextureFilter::kBilinear &&
       filter != TextureFilter::kNearest)
@@ -667,6 +750,11 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
   gl.PixelStorei(GL_PACK_ALIGNMENT, 4);
   gl.ReadPixels(0, 0, plan.width, plan.height, GL_RGBA, GL_UNSIGNED_BYTE, result.bgra.data);
   if (!layered) UnpremultiplyEdges(result.bgra);
+  if (options.read_depth && depth_stencil && !layered) {
+    result.depth.create(plan.height, plan.width, CV_32F);
+    gl.BindFramebuffer(GL_READ_FRAMEBUFFER, m.depth_fbo.id());
+    gl.ReadPixels(0, 0, plan.width, plan.height, GL_DEPTH_COMPONENT, GL_FLOAT, result.depth.data);
+  }
   result.timing.readback_ms = MsSince(t0);
 
   // Leave no texture of the scene bound, so a later delete of the scene frees it at once.

@@ -79,6 +79,13 @@ struct RenderOptions {
   TextureFilter filter = TextureFilter::kAuto;
   float max_anisotropy = 16.0f;
   bool weight_by_sampling = true;  // See kBestQuality above.
+  // kBestQuality with a plan that has depth keys (PlanTriangle::depth_px): the sample goes to the
+  // nearest surface, and among surfaces within the plan's depth tolerance to the best quality.
+  bool depth_test = true;
+  // kBestQuality: only each source's topmost triangle (painter's order) competes for a sample.
+  bool topmost_per_source = true;
+  // Also read back the depth keys (RenderResult::depth), for the disocclusion fill.
+  bool read_depth = false;
 };
 
 struct RenderTiming {
@@ -101,6 +108,10 @@ struct RenderResult {
   // CV_8UC4, plan.width x plan.height, row 0 = image row 0. Channels in the scene images' byte
   // order (B, G, R for OpenCV colour images; g, g, g for grey), then alpha.
   cv::Mat bgra;
+  // With RenderOptions::read_depth and more than one source (kBestQuality, kSourcePriority): the
+  // depth buffer at pixel centres, CV_32F in [0, 1] (with depth keys: 0 nearest, 1 nothing drawn),
+  // row 0 = image row 0; empty otherwise.
+  cv::Mat depth;
   RenderTiming timing;
   RenderStats stats;
 };

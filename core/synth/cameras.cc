@@ -24,6 +24,22 @@ std::vector<PinholeCamera> ArcCameras(const ArcPath& path, const Vector3d& targe
   return cams;
 }
 
+std::vector<PinholeCamera> PanCameras(const ArcPath& path, const Vector3d& target, double pan_deg) {
+  const PinholeCamera middle = ArcCamera(path, target, path.centre_azimuth_deg);
+  const Vector3d eye = middle.Center();
+  std::vector<PinholeCamera> cams;
+  for (int i = 0; i < path.num_views; ++i) {
+    const double t = path.num_views == 1 ? 0.5 : static_cast<double>(i) / (path.num_views - 1);
+    const double a = (t - 0.5) * pan_deg * M_PI / 180.0;
+    const Vector3d d = target - eye;
+    const Vector3d turned(std::cos(a) * d.x() - std::sin(a) * d.y(),
+                          std::sin(a) * d.x() + std::cos(a) * d.y(), d.z());
+    cams.push_back(LookAt(eye, eye + turned, Vector3d::UnitZ(), path.focal_px, path.width,
+                          path.height));
+  }
+  return cams;
+}
+
 std::vector<PinholeCamera> LookAtCameras(const std::vector<Vector3d>& eyes, const Vector3d& target,
                                          double focal_px, int width, int height) {
   std::vector<PinholeCamera> cams;

@@ -35,6 +35,11 @@ struct ArcPath {
 PinholeCamera ArcCamera(const ArcPath& path, const Eigen::Vector3d& target, double azimuth_deg);
 // The `path.num_views` cameras of the arc, in azimuth order.
 std::vector<PinholeCamera> ArcCameras(const ArcPath& path, const Eigen::Vector3d& target);
+// The `path.num_views` cameras of a pan: all at the centre of the arc's middle camera, aimed at
+// `target` turned about the vertical through the eye by (t - 0.5) * pan_deg, t = 0..1 (pure
+// rotation: no parallax between any two views).
+std::vector<PinholeCamera> PanCameras(const ArcPath& path, const Eigen::Vector3d& target,
+                                      double pan_deg);
 // Cameras at `eyes` all looking at `target` (an arbitrary path).
 std::vector<PinholeCamera> LookAtCameras(const std::vector<Eigen::Vector3d>& eyes,
                                          const Eigen::Vector3d& target, double focal_px, int width,

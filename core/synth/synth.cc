@@ -1,5 +1,6 @@
 #include "core/synth/synth.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
@@ -195,8 +196,12 @@ SynthScene Synthesize(const World& world, const SynthOptions& options) {
   SynthScene s;
   s.world = world;
   s.options = options;
+  // The rotation preset pans from one centre over 2/5 of the arc's span (20 degrees by default).
+  const bool pan = world.name == PresetName(Preset::kRotation);
   const std::vector<PinholeCamera> cams =
-      options.cameras.empty() ? ArcCameras(options.path, world.look_at) : options.cameras;
+      !options.cameras.empty() ? options.cameras
+      : pan                    ? PanCameras(options.path, world.look_at, 0.4 * options.path.span_deg)
+                               : ArcCameras(options.path, world.look_at);
   auto make = [&](const PinholeCamera& cam, const std::string& name) {
     return options.render ? MakeGroundTruthView(world, cam, name, options.view)
                           : MakeGroundTruthViewNoRender(world, cam, name, options.view);
@@ -204,7 +209,16 @@ SynthScene Synthesize(const World& world, const SynthOptions& options) {
   for (size_t i = 0; i < cams.size(); ++i)
     s.views.push_back(make(cams[i], "view_" + Index3(i)));
   std::vector<NamedCamera> novel;
-  if (options.default_novel_views) novel = DefaultNovelCameras(cams);
+  if (options.default_novel_views) {
+    novel = DefaultNovelCameras(cams);
+    // A pan has no other centre: its novel views only turn (between and beyond the views).
+    if (pan)
+      novel.erase(std::remove_if(novel.begin(), novel.end(),
+                                 [](const NamedCamera& c) {
+                                   return c.name != "between_0_1" && c.name != "extrapolated";
+                                 }),
+                  novel.end());
+  }
   novel.insert(novel.end(), options.novel.begin(), options.novel.end());
   // Seeds are the novel view's visible points that the scene can transfer: seen in at least two
   // source views (one view gives no projective depth).

@@ -58,15 +58,17 @@ const char* PresetName(Preset preset) {
       return "house-occluded";
     case Preset::kPlanar:
       return "planar";
+    case Preset::kRotation:
+      return "rotation";
   }
   return "?";
 }
 
 Preset ParsePreset(const std::string& name) {
-  for (Preset p : {Preset::kHouse, Preset::kHouseOccluded, Preset::kPlanar})
+  for (Preset p : {Preset::kHouse, Preset::kHouseOccluded, Preset::kPlanar, Preset::kRotation})
     if (name == PresetName(p)) return p;
   throw InputError("preset: unknown synthetic scene preset \"" + name +
-                       "\" (accepted: house, house-occluded, planar)",
+                       "\" (accepted: house, house-occluded, planar, rotation)",
                    "preset");
 }
 
@@ -468,6 +470,10 @@ World MakeWorld(Preset preset) {
       break;
     case Preset::kPlanar:
       AddPlanar(wb);
+      break;
+    case Preset::kRotation:
+      AddHouse(wb);
+      AddOccluder(wb);
       break;
   }
   return wb.Finish();

@@ -78,9 +78,12 @@ enum class Preset {
   kHouse,          // Three gabled buildings on a textured ground with a paved path and patio.
   kHouseOccluded,  // kHouse plus a box standing in front of the main house, occluding part of it.
   kPlanar,         // One textured vertical wall with painted panels: homography-only scene.
+  // kHouseOccluded seen from one centre by cameras that only turn (pan): no parallax, so a
+  // homography maps every view to every other (the infinite homography), exactly.
+  kRotation,
 };
 
-// "house", "house-occluded", "planar".
+// "house", "house-occluded", "planar", "rotation".
 const char* PresetName(Preset preset);
 // Throws InputError naming the value and the accepted names.
 Preset ParsePreset(const std::string& name);

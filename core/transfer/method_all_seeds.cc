@@ -317,6 +317,7 @@ bool RunHomographyPair(const Context& ctx, const PairGeometry& pair, int pair_in
     }
     const double rms = std::sqrt(ss / std::max(1, n_in - 4));
     (side == 0 ? link->H_novel_from_a : link->H_novel_from_b) = *H;
+    link->homography_fitted[size_t(side)] = true;
     rms_sum += rms;
     ++used;
     for (const PairPoint& pp : pair.points) {

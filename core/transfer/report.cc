@@ -38,6 +38,7 @@ nlohmann::json TransferReportToJson(const TransferResult& r) {
       o["x"] = nullptr;
       o["y"] = nullptr;
       o["sigma"] = nullptr;
+      o["reason"] = p.reason;
     }
     o["estimates"] = p.estimates_kept;
     o["seed"] = p.seed;
@@ -48,6 +49,11 @@ nlohmann::json TransferReportToJson(const TransferResult& r) {
     pts.push_back(std::move(o));
   }
   j["points"] = std::move(pts);
+  // Every point left without a position, with its reason (also in "points").
+  nlohmann::json left_out = nlohmann::json::array();
+  for (const auto& p : r.points)
+    if (!p.valid) left_out.push_back({{"id", p.id}, {"seed", p.seed}, {"reason", p.reason}});
+  j["left_out"] = std::move(left_out);
   nlohmann::json basis = nlohmann::json::array();
   nlohmann::json pairs = nlohmann::json::array();
   for (const auto& p : r.pairs) {

@@ -142,6 +142,7 @@ void FitPair(const SceneView& va, const SceneView& vb, size_t n, const SceneGeom
   }
   if (pg->X.empty()) return;
   pg->has_fundamental = true;
+  pg->outlier_threshold_px = opt.outlier_sigmas * sigma;
   pg->F_b_from_a = F;
   pg->epipoles = FundamentalEpipoles(F);
   double ss = 0.0;

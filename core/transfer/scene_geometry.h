@@ -61,6 +61,8 @@ struct PairGeometry {
   Eigen::Matrix3d F_b_from_a = Eigen::Matrix3d::Zero();  // x_b^T F x_a = 0, px, unit norm
   Epipoles epipoles;  // in_a: image of b's centre; in_b: image of a's centre (unit, homogeneous)
   double sigma_px = 0.0;         // noise estimate from the gold-standard residual
+  // Sampson distance beyond which a point is an outlier (outlier_sigmas x the robust noise).
+  double outlier_threshold_px = 0.0;
   double rms_epipolar_px = 0.0;  // RMS over inliers of both epipolar distances
   int num_inliers = 0;  // Detected (not guided, ViewPoint::guided) points within the threshold.
   bool robust_used = false;  // MAGSAC++ ran (outliers were present)

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <set>
 
@@ -286,10 +287,16 @@ TransferResult Transfer(const Scene& scene, const SceneGeometry& geometry, const
     if (links.count(v))
       result.sources.push_back(links[v]);
     else {
-      // Degenerate pairs only: no epipolar geometry with the novel view.
+      // Degenerate pairs only: no epipolar geometry with the novel view; its seeds' homography.
       SourceLink sl;
       sl.view = v;
       sl.shared_seeds = shared[v];
+      for (const PairLink& p : result.pairs) {
+        if (p.model != "homography") continue;
+        if (p.view_a == v && p.homography_fitted[0]) sl.H_novel_from_src = p.H_novel_from_a;
+        if (p.view_b == v && p.homography_fitted[1]) sl.H_novel_from_src = p.H_novel_from_b;
+        if (sl.H_novel_from_src) break;
+      }
       result.sources.push_back(sl);
     }
   }
@@ -302,6 +309,28 @@ TransferResult Transfer(const Scene& scene, const SceneGeometry& geometry, const
       seen += geometry.views[v].Find(tp.id).has_value();
     if (seen < 2) continue;
     FusePoint(&tp, options.outlier_sigmas);
+    if (!tp.valid) {
+      // The reason, from the used pairs that share the point.
+      char buf[200];
+      for (const PairLink& l : result.pairs) {
+        const PairGeometry* pg = geometry.FindPair(l.view_a, l.view_b);
+        const auto j = pg ? pg->Find(tp.id) : std::nullopt;
+        if (!j) continue;
+        if (!pg->points[*j].inlier) {
+          std::snprintf(buf, sizeof(buf),
+                        "outlier of views %d-%d: %.3g px from its epipolar lines (Sampson), "
+                        "beyond %.3g px (%g x the pair's noise)",
+                        l.view_a, l.view_b, pg->points[*j].sampson_px, pg->outlier_threshold_px,
+                        options.outlier_sigmas);
+        } else {
+          std::snprintf(buf, sizeof(buf),
+                        "views %d-%d could not place it (degenerate ray or rejected estimate)",
+                        l.view_a, l.view_b);
+        }
+        tp.reason += (tp.reason.empty() ? "" : "; ") + std::string(buf);
+      }
+      if (tp.reason.empty()) tp.reason = "no used pair of views shares it";
+    }
     result.points.push_back(std::move(tp));
   }
   const auto t_fusion = Clock::now();

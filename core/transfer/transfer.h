@@ -93,6 +93,9 @@ struct SourceLink {
   Eigen::Vector3d epipole_in_src = Eigen::Vector3d::Zero();  // image of the novel centre (F e = 0)
   Eigen::Vector3d epipole_in_novel = Eigen::Vector3d::Zero();  // image of the source centre
   double rms_epipolar_px = 0.0;  // seeds' RMS distance to their epipolar lines (both images)
+  // A view that is only in degenerate pairs (planar scene, pure rotation) has no F with the novel
+  // view; its homography to the novel view, fitted to its seeds, maps all of it (px).
+  std::optional<Eigen::Matrix3d> H_novel_from_src;
 };
 
 // What one ordered (src -> other) direction of the paper's method needs for a basis: the four
@@ -122,9 +125,10 @@ struct PairLink {
   // paper: the bases in use, best first.
   std::vector<PaperBasisState> bases;
   int bases_tested = 0;
-  // homography model: novel_from_a and novel_from_b (px).
+  // homography model: novel_from_a and novel_from_b (px), where fitted (a view needs 4 seeds).
   Eigen::Matrix3d H_novel_from_a = Eigen::Matrix3d::Identity();
   Eigen::Matrix3d H_novel_from_b = Eigen::Matrix3d::Identity();
+  std::array<bool, 2> homography_fitted = {false, false};
 };
 
 struct Candidate {
@@ -144,6 +148,10 @@ struct TransferredPoint {
   double sigma = 0.0;                             // px per axis: sqrt(trace(covariance) / 2)
   int estimates_kept = 0;
   bool seed = false;  // the point is one of the seeds
+  // Why the point has no position (valid == false): the pair geometry calls it an outlier in
+  // every used pair that shares it (the distance to its epipolar line against the pair's
+  // threshold: a mismatch, a T-junction's peer), or no used pair could place it.
+  std::string reason;
   // Every estimate; the kept ones, in angular order about x, form the uncertainty polygon (Fig. 8).
   std::vector<Candidate> candidates;
 };

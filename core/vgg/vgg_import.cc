@@ -4,7 +4,10 @@
 #include <cctype>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
+#include <set>
 #include <sstream>
+
+#include <Eigen/Core>
 
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
@@ -219,6 +222,8 @@ std::string RelativeName(const fs::path& p, const fs::path& dir) {
 }  // namespace
 
 SnapStats& SnapStats::operator+=(const SnapStats& o) {
+  chained += o.chained;
+  chain_edges += o.chain_edges;
   segments += o.segments;
   snapped += o.snapped;
   dropped_unsnapped += o.dropped_unsnapped;
@@ -280,6 +285,69 @@ SnapResult SnapSegmentsToPoints(const std::vector<LineSegment>& segments,
     ++result.stats.snapped;
   }
   return result;
+}
+
+double CornerLineNoisePx(const std::vector<LineSegment>& segments,
+                         const std::vector<ViewPoint>& points, double snap_px) {
+  std::vector<double> d;
+  for (const LineSegment& s : segments) {
+    const Eigen::Vector2d a(s.x0, s.y0), b(s.x1, s.y1);
+    const double len = (b - a).norm();
+    if (!(len > 0)) continue;
+    const Eigen::Vector2d u = (b - a) / len, n(-u.y(), u.x());
+    for (const ViewPoint& p : points) {
+      const Eigen::Vector2d x(p.x, p.y);
+      if ((x - a).norm() <= snap_px || (x - b).norm() <= snap_px) d.push_back(std::abs(n.dot(x - a)));
+    }
+  }
+  if (d.empty()) return 0.0;
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  return 1.4826 * d[d.size() / 2];
+}
+
+ChainResult ChainSegmentsThroughPoints(const std::vector<LineSegment>& segments,
+                                       const std::vector<ViewPoint>& points, double distance_px,
+                                       double end_px, const std::vector<ViewEdge>& existing) {
+  ChainResult out;
+  std::set<std::pair<PointId, PointId>> have;
+  for (const ViewEdge& e : existing)
+    have.insert({std::min(e.a, e.b), std::max(e.a, e.b)});
+  // Points sorted by x: a segment scans only the slab its x range covers.
+  std::vector<size_t> by_x(points.size());
+  for (size_t i = 0; i < by_x.size(); ++i)
+    by_x[i] = i;
+  std::sort(by_x.begin(), by_x.end(), [&](size_t a, size_t b) {
+    return points[a].x < points[b].x || (points[a].x == points[b].x && points[a].id < points[b].id);
+  });
+  std::vector<std::pair<double, PointId>> on;
+  for (const LineSegment& s : segments) {
+    const Eigen::Vector2d a(s.x0, s.y0), b(s.x1, s.y1);
+    const double len = (b - a).norm();
+    if (!(len > 0)) continue;
+    const Eigen::Vector2d u = (b - a) / len, n(-u.y(), u.x());
+    const double margin = std::max(end_px, distance_px);
+    const double x_lo = std::min(a.x(), b.x()) - margin, x_hi = std::max(a.x(), b.x()) + margin;
+    on.clear();
+    auto it = std::lower_bound(by_x.begin(), by_x.end(), x_lo,
+                               [&](size_t i, double v) { return points[i].x < v; });
+    for (; it != by_x.end() && points[*it].x <= x_hi; ++it) {
+      const ViewPoint& p = points[*it];
+      const Eigen::Vector2d x(p.x, p.y);
+      const double t = u.dot(x - a);
+      if (std::abs(n.dot(x - a)) <= distance_px && t >= -end_px && t <= len + end_px)
+        on.push_back({t, p.id});
+    }
+    if (on.size() < 2) continue;
+    ++out.chained;
+    std::sort(on.begin(), on.end());
+    for (size_t i = 0; i + 1 < on.size(); ++i) {
+      const std::pair<PointId, PointId> key{std::min(on[i].second, on[i + 1].second),
+                                            std::max(on[i].second, on[i + 1].second)};
+      if (key.first == key.second || !have.insert(key).second) continue;
+      out.edges.push_back({key.first, key.second});
+    }
+  }
+  return out;
 }
 
 ImportedScene ReadVggDirectory(const fs::path& dir, const ImportOptions& options) {
@@ -431,6 +499,15 @@ ImportedScene ReadVggDirectory(const fs::path& dir, const ImportOptions& options
       if (row_of_corner[v][i] < 0)
         out.unmatched_corners[v].push_back(
             {static_cast<PointId>(i), corners[v].rows[i][0], corners[v].rows[i][1]});
+  // Kept in the scene too (view field "unmatched_corners"): candidates for the guided matching a
+  // request's pipeline runs among the views it uses (core/pipeline SceneSubsetCache).
+  for (size_t v = 0; v < n; ++v) {
+    if (out.unmatched_corners[v].empty()) continue;
+    nlohmann::json corners_json = nlohmann::json::array();
+    for (const ViewPoint& p : out.unmatched_corners[v])
+      corners_json.push_back({p.x, p.y});
+    scene.views[v].extra["unmatched_corners"] = std::move(corners_json);
+  }
 
   // Edges from each view's line segments.
   std::vector<SnapResult> snaps(n);
@@ -446,6 +523,18 @@ ImportedScene ReadVggDirectory(const fs::path& dir, const ImportOptions& options
     segment_counts[v] = segments.size();
     snaps[v] = SnapSegmentsToPoints(segments, scene.views[v].points, options.snap_tolerance_px);
     scene.views[v].edges = snaps[v].edges;
+    if (options.chain_lines) {
+      const double noise =
+          CornerLineNoisePx(segments, scene.views[v].points, options.snap_tolerance_px);
+      const double distance = std::min(
+          options.snap_tolerance_px, std::max(options.chain_min_px, options.chain_sigmas * noise));
+      const ChainResult chain = ChainSegmentsThroughPoints(
+          segments, scene.views[v].points, distance, options.snap_tolerance_px, snaps[v].edges);
+      scene.views[v].edges.insert(scene.views[v].edges.end(), chain.edges.begin(),
+                                  chain.edges.end());
+      snaps[v].stats.chained = chain.chained;
+      snaps[v].stats.chain_edges = chain.edges.size();
+    }
     report.views[v].snap = snaps[v].stats;
     report.snap += snaps[v].stats;
   }
@@ -536,6 +625,9 @@ std::string FormatImportReport(const ImportReport& r) {
     << " px of two different tracked corners; dropped: " << r.snap.dropped_unsnapped
     << " unsnapped, " << r.snap.dropped_same_point << " on one point, " << r.snap.dropped_duplicate
     << " duplicates)\n";
+  if (r.snap.chained > 0)
+    s << "line chains: " << r.snap.chained << " segments pass through two or more tracked corners: "
+      << r.snap.chain_edges << " more edges between consecutive ones\n";
   if (!r.line_matches.file.empty()) {
     const LineMatchReport& lm = r.line_matches;
     s << "line matches: " << lm.rows << " rows in " << RelativeName(lm.file, d) << "; "

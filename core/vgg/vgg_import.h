@@ -15,8 +15,10 @@
 //    VGG puts the centre of the top-left pixel at (0, 0), which is sparseview's convention.
 //  - Edges: a segment x0 y0 x1 y1 of 2D/<stem>.lines becomes an edge of view v when both endpoints
 //    lie within the snap tolerance of tracked corners of that view (corners that are scene points),
-//    two different ones; duplicates are dropped. 2D/nview-lines, when present, is only validated
-//    and used to report whether the snapped edges of matched lines agree across views.
+//    two different ones; duplicates are dropped. Besides, every segment gives the chain of tracked
+//    corners lying on it (ChainSegmentsThroughPoints): consecutive ones become edges. 2D/nview-lines,
+//    when present, is only validated and used to report whether the snapped edges of matched lines
+//    agree across views.
 //  - READMEs are never read: column counts come from the files themselves.
 // Everything read is validated (numbers finite, indices in range, every image decoded, corners
 // inside their image); errors are InputError naming the file, line, column, value and what is
@@ -41,6 +43,12 @@ inline constexpr double kDefaultSnapTolerancePx = 3.0;
 struct ImportOptions {
   std::string name;  // Scene name; empty = the directory's name.
   double snap_tolerance_px = kDefaultSnapTolerancePx;
+  // Edges from line chains (ChainSegmentsThroughPoints): corners within chain_sigmas x the
+  // measured corner-to-line noise of the view (at least chain_min_px, at most the snap
+  // tolerance) of a segment. Off: only segments whose both ends snap become edges.
+  bool chain_lines = true;
+  double chain_sigmas = 3.0;
+  double chain_min_px = 1.0;
   long long max_image_pixels = 100'000'000;  // Same limit as LoadSceneOptions.
   // Keep the images decoded for validation in Scene::views[v].pixels (guided matching needs
   // them); otherwise they are dropped after the check.
@@ -57,6 +65,10 @@ struct SnapStats {
   size_t dropped_unsnapped = 0;   // An endpoint has no tracked corner within the tolerance.
   size_t dropped_same_point = 0;  // Both endpoints snap to the same point.
   size_t dropped_duplicate = 0;   // Same point pair as an earlier segment.
+  // Line chains (ChainSegmentsThroughPoints): segments with two or more tracked corners on them,
+  // and the edges between consecutive ones that the endpoint snap did not give already.
+  size_t chained = 0;
+  size_t chain_edges = 0;
   size_t dropped() const { return dropped_unsnapped + dropped_same_point + dropped_duplicate; }
   SnapStats& operator+=(const SnapStats& o);
 };
@@ -73,6 +85,25 @@ struct SnapResult {
 // ties go to the lower id).
 SnapResult SnapSegmentsToPoints(const std::vector<LineSegment>& segments,
                                 const std::vector<ViewPoint>& points, double tolerance_px);
+
+// A segment is a piece of a scene edge: every tracked corner lying on it - within
+// `distance_px` of its line and between its endpoints, `end_px` beyond them at most - is a point
+// of that edge, and consecutive corners along it are edges (CDT constraints). A Harris corner
+// where two facets meet lies on both facets' border lines, so segments that snap at neither end
+// (most of them on real data: Merton College, 40 of 2,008 snap) still give the border.
+struct ChainResult {
+  std::vector<ViewEdge> edges;  // a < b, deduplicated, none of `existing`.
+  size_t chained = 0;           // Segments with two or more corners on them.
+};
+ChainResult ChainSegmentsThroughPoints(const std::vector<LineSegment>& segments,
+                                       const std::vector<ViewPoint>& points, double distance_px,
+                                       double end_px, const std::vector<ViewEdge>& existing = {});
+
+// The noise of corners about the line segments of a view: 1.4826 x the median distance from
+// the segments' lines of the corners within `snap_px` of a segment endpoint (the corners that
+// belong to a segment); 0 when there are none.
+double CornerLineNoisePx(const std::vector<LineSegment>& segments,
+                         const std::vector<ViewPoint>& points, double snap_px);
 
 struct ViewReport {
   std::filesystem::path corners_file, image_file, lines_file;  // lines_file empty when absent.

@@ -89,13 +89,14 @@ SourceTruth TriangleFacets(const ViewTessellation& tess, const cv::Mat& facet_id
 
 void MarkPlanarTriangles(const ViewTessellation& tess, const synth::World& world,
                          const std::vector<TJunction>& unrecovered, SourceTruth* truth,
-                         const std::vector<int>* plane) {
+                         const std::vector<std::array<int, 3>>* plane) {
   for (size_t t = 0; t < tess.triangles.size(); ++t) {
     const int f = truth->triangle_facet[t];
     bool planar = f >= 0;
-    const size_t c =
-        plane != nullptr && plane->size() == tess.triangles.size() ? size_t((*plane)[t]) : t;
-    for (int v : tess.triangles[c].v) {
+    const std::array<int, 3> corners =
+        plane != nullptr && plane->size() == tess.triangles.size() ? (*plane)[t]
+                                                                   : tess.triangles[t].v;
+    for (int v : corners) {
       const auto& tv = tess.vertices[v];
       if (!planar || !tv.is_scene_point || tv.id < 0 || tv.id >= PointId(world.points.size()))
         continue;

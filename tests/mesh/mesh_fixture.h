@@ -43,11 +43,11 @@ struct SourceTruth {
 };
 // `unrecovered`: junctions whose support-side corner could only be put on the top edge; the
 // triangles on their support side are not planar pieces as placed. `plane` (optional,
-// TriangleConsistency::plane): the triangle whose plane each one is drawn with; a triangle is
-// then planar when that plane is its facet's.
+// TriangleConsistency::plane): the three vertices whose plane each one is drawn with; a triangle
+// is then planar when that plane is its facet's.
 void MarkPlanarTriangles(const ViewTessellation& tess, const synth::World& world,
                          const std::vector<TJunction>& unrecovered, SourceTruth* truth,
-                         const std::vector<int>* plane = nullptr);
+                         const std::vector<std::array<int, 3>>* plane = nullptr);
 SourceTruth TriangleFacets(const ViewTessellation& tess, const cv::Mat& facet_id);
 
 struct VisibilityScore {

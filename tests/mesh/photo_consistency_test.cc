@@ -106,21 +106,22 @@ TEST_P(PlaneSelection, InconsistentTrianglesTakeThePlaneOfWhatTheyShow) {
         planar_consistent += c.weight[t] >= 0.5f;
         planar_weight += c.weight[t];
         // A planar piece keeps its own plane, or takes a coplanar neighbour's (checked below).
-        planar_replanned += c.plane[t] != int(t);
-      } else if (!f.truth.triangle_planar[t] && c.plane[t] == int(t)) {
+        planar_replanned += c.plane[t] != f.tess.triangles[t].v;
+      } else if (!f.truth.triangle_planar[t] && c.plane[t] == f.tess.triangles[t].v) {
         ++nonplanar;
         nonplanar_low += c.weight[t] < 0.5f;
         nonplanar_weight += c.weight[t];
       }
-      if (c.plane[t] == int(t)) {
+      if (c.plane[t] == f.tess.triangles[t].v) {
         EXPECT_EQ(c.moved_corners[t], 0);
         continue;
       }
       ++replanned;
       // The chosen plane is the facet most of the triangle shows: its corners lie on it.
-      for (int k : f.tess.triangles[size_t(c.plane[t])].v)
+      for (int k : c.plane[t])
         EXPECT_TRUE(OnFacet(f, k, facet))
-            << "view " << src << " triangle " << t << " given the plane of " << c.plane[t];
+            << "view " << src << " triangle " << t << " given the plane of vertices " << c.plane[t][0]
+            << ", " << c.plane[t][1] << ", " << c.plane[t][2];
       // Every corner off that facet moves (kept, it would bend the triangle out of the plane);
       // corners on it stay, unless the partner cannot confirm it (not seen there).
       for (int k = 0; k < 3; ++k) {
@@ -165,13 +166,13 @@ TEST(PlaneSelection, OffKeepsEveryPlane) {
   const TriangleConsistency c = ScoreTriangleConsistency(f.tess, f.grey, f.partners, o);
   EXPECT_EQ(c.replanned, 0);
   for (size_t t = 0; t < c.plane.size(); ++t) {
-    EXPECT_EQ(c.plane[t], int(t));
+    EXPECT_EQ(c.plane[t], f.tess.triangles[t].v);
     EXPECT_EQ(c.moved_corners[t], 0);
   }
   // The weights of the triangles that keep their plane do not depend on the selection.
   const TriangleConsistency on = ScoreTriangleConsistency(f.tess, f.grey, f.partners);
   for (size_t t = 0; t < c.plane.size(); ++t)
-    if (on.plane[t] == int(t)) {
+    if (on.plane[t] == f.tess.triangles[t].v) {
       EXPECT_EQ(on.weight[t], c.weight[t]);
     }
 }

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <set>
 
 #include "core/synth/synth.h"
 #include "core/transfer/report.h"
@@ -344,6 +345,53 @@ TEST(Transfer, OneWrongSeedAmongMany) {
     EXPECT_TRUE(flagged) << TransferMethodName(m);
     if (m == TransferMethod::kAllSeeds) {
       EXPECT_LT(Rms(Errors(in, r)), 1.1 * clean);
+    }
+  }
+}
+
+// Every point consistent with the pair geometry within its noise gets a position; only the gross
+// outliers injected into one source view are refused, each with its reason in the report.
+TEST(Transfer, OnlyInjectedOutliersAreLeftWithoutAPosition) {
+  for (double sigma : {0.0, 0.5, 1.0}) {
+    auto rng = sv::testing::TestRng();
+    SCOPED_TRACE(::testing::Message() << "seed " << sv::testing::TestSeed() << " sigma " << sigma);
+    const auto X = RandomScene(rng, 400);
+    Instance in = MakeInstance(X, {ArcCam(-0.35), ArcCam(0.35)}, ArcCam(0.1, 35), sigma, 60, rng);
+    // Move 12 points of source view 1 off their epipolar lines by 12-30 px (mismatches).
+    std::set<PointId> seeds, outliers;
+    for (const Seed& s : in.doc.seeds)
+      seeds.insert(s.id);
+    std::uniform_real_distribution<double> len(12.0, 30.0), angle(0.0, 2 * M_PI);
+    for (ViewPoint& p : in.scene.views[1].points) {
+      if (outliers.size() >= 12) break;
+      if (seeds.count(p.id) || !in.scene.views[0].FindPoint(p.id)) continue;
+      const double a = angle(rng), l = len(rng);
+      p.x += l * std::cos(a);
+      p.y += l * std::sin(a);
+      outliers.insert(p.id);
+    }
+    in.geometry = ComputeSceneGeometry(in.scene);
+    const TransferResult r = RunMethod(in, TransferMethod::kAllSeeds);
+    const nlohmann::json report = TransferReportToJson(r);
+    std::set<PointId> left_out;
+    for (const auto& j : report["left_out"]) {
+      left_out.insert(j["id"].get<PointId>());
+      EXPECT_NE(j["reason"].get<std::string>().find("outlier of views 0-1"), std::string::npos)
+          << j.dump();
+    }
+    // A moved point can land near its own epipolar line by chance (then it is not an outlier of
+    // the geometry and is placed, wrongly but consistently): count only those truly off it.
+    int refused_outliers = 0;
+    for (PointId id : outliers) {
+      const TransferredPoint* p = r.Find(id);
+      ASSERT_NE(p, nullptr);
+      refused_outliers += !p->valid;
+    }
+    EXPECT_GE(refused_outliers, 10);
+    for (const TransferredPoint& p : r.points) {
+      if (outliers.count(p.id)) continue;
+      EXPECT_TRUE(p.valid) << "point " << p.id << " (seed " << p.seed << "): " << p.reason;
+      EXPECT_FALSE(left_out.count(p.id)) << p.id;
     }
   }
 }
