@@ -39,6 +39,7 @@ struct EvalArgs {
   double distrust = -1;
   double min_weight = -1;
   bool no_fill = false;
+  bool no_densify = false;
 };
 
 void WriteBytes(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes) {
@@ -63,6 +64,7 @@ void RunEval(const EvalArgs& a) {
   if (a.distrust >= 0) o.novel.plan.distrust_px = a.distrust;
   if (a.min_weight >= 0) o.novel.plan.min_weight = float(a.min_weight);
   o.output.fill_holes = !a.no_fill;
+  o.novel.densify = !a.no_densify;
   if (a.panel_width < 64 || a.panel_width > 4096)
     throw InputError("--panel-width: " + std::to_string(a.panel_width) + " is not in 64..4096");
   render::GlContextOptions gl;
@@ -168,6 +170,8 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--min-weight", args->min_weight,
                   "leave out triangles photo-consistency weighs below this (comparisons)");
   cmd->add_flag("--no-fill", args->no_fill, "leave disocclusion holes unfilled (comparisons)");
+  cmd->add_flag("--no-densify", args->no_densify,
+                "do not densify among the sources of each view (comparisons)");
   cmd->add_option("--gl", args->gl, "GL backend: auto (EGL, then OSMesa), egl or osmesa")
       ->capture_default_str();
   cmd->callback([args] { RunEval(*args); });

@@ -253,12 +253,54 @@ nlohmann::json DensifyReport::ToJson() const {
                     {"low_score", s.low_score},
                     {"failed_back", s.failed_back},
                     {"ambiguous", s.ambiguous},
-                    {"conflicts", s.conflicts}});
+                    {"conflicts", s.conflicts},
+                    {"occluded", s.occluded}});
   return {{"method", "guided epipolar NCC"},
           {"observations_added", observations_added},
           {"points_added", points_added},
           {"directions", std::move(dirs)}};
 }
+
+namespace {
+
+// Where point `id`, seen at x_from in `from`, lies in `to` by the epipolar lines from `from` and
+// from a third taking-part view that sees it (the best-conditioned one): nullopt when no such
+// view exists or the lines are nearly parallel (the three centres nearly collinear there).
+template <class TakingPart>
+std::optional<Eigen::Vector2d> PredictFromThirdView(const Scene& scene,
+                                                    const SceneGeometry& geometry, PointId id,
+                                                    int from, int to,
+                                                    const Eigen::Vector2d& x_from,
+                                                    const TakingPart& taking_part) {
+  const auto F_from = geometry.Fundamental(from, to);
+  if (!F_from) return std::nullopt;
+  const Eigen::Vector3d l1 = *F_from * x_from.homogeneous();
+  std::optional<Eigen::Vector2d> best;
+  double best_sine = 0.2;  // Lines closer than ~11.5 degrees: no prediction.
+  for (int c = 0; c < int(scene.views.size()); ++c) {
+    if (c == from || c == to || !taking_part(c)) continue;
+    const auto i = geometry.views[size_t(c)].Find(id);
+    if (!i) continue;
+    const PairGeometry* pc = geometry.FindPair(c, to);
+    const auto j = pc ? pc->Find(id) : std::nullopt;
+    const auto F_c = geometry.Fundamental(c, to);
+    if (!F_c || (j && !pc->points[*j].inlier)) continue;
+    const ViewPoint& q = scene.views[size_t(c)].points[size_t(*i)];
+    const Eigen::Vector3d l2 = *F_c * Eigen::Vector3d(q.x, q.y, 1.0);
+    const double n1 = l1.head<2>().norm(), n2 = l2.head<2>().norm();
+    if (!(n1 > 0 && n2 > 0)) continue;
+    const double sine =
+        std::abs(l1.x() * l2.y() - l1.y() * l2.x()) / (n1 * n2);
+    const Eigen::Vector3d x = l1.cross(l2);
+    if (sine > best_sine && std::abs(x.z()) > 1e-12 * x.head<2>().norm()) {
+      best_sine = sine;
+      best = x.hnormalized();
+    }
+  }
+  return best;
+}
+
+}  // namespace
 
 DensifyReport DensifyScene(Scene* scene, const std::vector<std::vector<ViewPoint>>& unmatched,
                            const GuidedMatchingOptions& options) {
@@ -348,10 +390,36 @@ DensifyReport DensifyScene(Scene* scene, const std::vector<std::vector<ViewPoint
           ++stats.conflicts;
           return;
         }
+        // A tracked point that a third taking-part view sees is already fixed in `to`: its two
+        // epipolar lines meet there. A match elsewhere on the line is another surface's corner
+        // (the point is hidden in `to`, by its own object or another: the known limit of a local
+        // window), not the point.
+        if (c.id)
+          if (const auto predicted = PredictFromThirdView(*scene, geometry, *c.id, from, to,
+                                                          c.x_in_from, taking_part)) {
+            const PairGeometry* pt = geometry.FindPair(from, to);
+            const double tol = std::max(options.third_view_px, 4.0 * (pt ? pt->sigma_px : 0.0));
+            if ((*predicted - c.hit.x_in_to).norm() > tol) {
+              ++stats.occluded;
+              return;
+            }
+          }
         found.push_back(c);
       };
+      // A tracked point that some pair calls an outlier is no single scene point (a T-junction's
+      // marks, a mismatch): nothing to look for.
+      const auto consistent = [&](PointId id) {
+        for (int c = 0; c < int(n); ++c) {
+          if (c == from) continue;
+          const PairGeometry* pc = geometry.FindPair(from, c);
+          const auto j = pc ? pc->Find(id) : std::nullopt;
+          if (j && pc->has_fundamental && !pc->points[*j].inlier) return false;
+        }
+        return true;
+      };
       for (const ViewPoint& p : vf.points)
-        if (!vt.FindPoint(p.id)) try_corner({p.id, 0, Eigen::Vector2d(p.x, p.y), {}});
+        if (!vt.FindPoint(p.id) && consistent(p.id))
+          try_corner({p.id, 0, Eigen::Vector2d(p.x, p.y), {}});
       for (size_t i = 0; i < loose[size_t(from)].size(); ++i) {
         const ViewPoint& p = loose[size_t(from)][i];
         try_corner({std::nullopt, i, Eigen::Vector2d(p.x, p.y), {}});

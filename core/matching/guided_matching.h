@@ -59,6 +59,9 @@ struct GuidedMatchingOptions {
   // from 0 and 2: +0.15 dB in the render).
   double max_outside_px = 100.0;
   double min_contrast = 3.0;  // Grey-level standard deviation of the window (flat: skipped).
+  // A tracked point seen by a third taking-part view must be matched within this (or 4 sigma of
+  // the pair) of where the two epipolar lines meet (else it is hidden there: refused).
+  double third_view_px = 2.0;
   // Only these views take part (empty: all). Evaluations keep a held-out view out, so that
   // nothing about it (its corners, its image) reaches the source views' matches.
   std::vector<int> views;
@@ -75,6 +78,7 @@ struct DirectionStats {
   int failed_back = 0;  // Matching back did not return to the corner.
   int ambiguous = 0;    // Another peak on the line scores within min_margin.
   int conflicts = 0;    // Too close to an existing point, or to a better match.
+  int occluded = 0;     // A tracked point whose third view puts it elsewhere on the line.
   int matched = 0;      // Observations added in `to`.
   int new_points = 0;   // Of those, corners that were matched nowhere before.
 };

@@ -77,7 +77,7 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
   // Consistency of the current triangle's samples under `plane`'s homographies, best over the
   // partners; -1 when no partner compares enough samples. `which`: the best partner. `stride` > 1
   // scores every stride-th sample only (a quick first look).
-  double tau = options.tau_grey;
+  const double tau = options.tau_grey;
   const auto score = [&](const std::array<int, 3>& plane, size_t* which = nullptr,
                          size_t stride = 1) {
     double best = -1.0;
@@ -138,23 +138,6 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
   const auto all_placeable = [&](const std::array<int, 3>& v) {
     return placeable[size_t(v[0])] && placeable[size_t(v[1])] && placeable[size_t(v[2])];
   };
-  // The scale of "consistent" is the scene's own: photographs differ by noise, exposure and
-  // resampling that a synthetic scene has not, so tau is at least tau_median_factor times the
-  // median difference of the triangles under their own planes (most of them are planar pieces).
-  if (options.tau_median_factor > 0) {
-    std::vector<double> d_own;
-    for (size_t t = 0; t < num_tri; ++t) {
-      if (!all_placeable(tess.triangles[t].v)) continue;
-      sample(t);
-      const double c = score(tess.triangles[t].v);
-      if (c > 0) d_own.push_back(tau * std::sqrt(-std::log(std::max(c, 1e-300))));
-    }
-    if (!d_own.empty()) {
-      std::nth_element(d_own.begin(), d_own.begin() + d_own.size() / 2, d_own.end());
-      tau = std::max(tau, options.tau_median_factor * d_own[d_own.size() / 2]);
-    }
-  }
-  out.tau_grey = tau;
   std::vector<std::array<int, 3>> candidates;
   for (size_t t = 0; t < num_tri; ++t) {
     const auto& tri = tess.triangles[t];
@@ -162,11 +145,15 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
     double mean = 0, var = 0;
     for (double g : gv)
       mean += g;
-    mean /= std::max<size_t>(1, gv.size());
+    mean /= double(std::max<size_t>(1, gv.size()));
     for (double g : gv)
       var += (g - mean) * (g - mean);
-    const bool untextured =
+    const bool flat =
         gv.size() >= 3 && std::sqrt(var / double(gv.size())) < options.min_texture_grey;
+    if (flat) {
+      ++out.flat;
+      continue;
+    }
     int own_placed = 0;
     for (int k = 0; k < 3; ++k)
       own_placed += placeable[size_t(tri.v[k])];
@@ -175,7 +162,7 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
     // keeps its plane: nothing says it is wrong); a triangle with a corner the transfer cannot
     // place needs a plane in any case.
     const bool misplaced = own_placed < 3 && own_placed > 0;
-    if (options.select_planes && !untextured &&
+    if (options.select_planes &&
         (misplaced || (best >= 0 && best < options.replan_below))) {
       // Every fully placeable triangle sharing a corner with t (its edge neighbours among them).
       candidates.clear();
@@ -188,16 +175,19 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
               placeable[size_t(cv[2])])
             candidates.push_back(cv);
         }
-      // Planes through two of t's placeable corners and a placeable vertex around t (a corner's
-      // neighbour): a triangle joining a surface's edge to a point of another surface shows the
-      // first one, whose plane may be no triangle's (a wall partly hidden by a roof in front of
-      // it); and a face whose triangles all touch a T-junction has no triangle of its own
-      // placeable corners, but its plane is still that of three of them.
-      {
+      if (misplaced) {
+        // Planes through t's placeable corners and placeable neighbours of its other corners: a
+        // face whose triangles all touch a T-junction has no triangle of its own placeable
+        // corners, but its plane is still that of three of them. (Offered to triangles with a
+        // placeable plane of their own too, such triples chose wrong planes on weak texture: the
+        // plane-selection test's noise-free case.)
         std::vector<int> fixed, around;
         for (int k = 0; k < 3; ++k) {
           const int v = tri.v[k];
-          if (placeable[size_t(v)]) fixed.push_back(v);
+          if (placeable[size_t(v)]) {
+            fixed.push_back(v);
+            continue;
+          }
           for (int j = tess.vertex_triangle_begin[size_t(v)];
                j < tess.vertex_triangle_begin[size_t(v) + 1]; ++j)
             for (int u : tess.triangles[size_t(tess.vertex_triangles[size_t(j)])].v)
@@ -206,14 +196,14 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
         }
         std::sort(around.begin(), around.end());
         around.erase(std::unique(around.begin(), around.end()), around.end());
-        for (size_t i = 0; i < fixed.size(); ++i)
-          for (size_t j = i + 1; j < fixed.size(); ++j)
-            for (int u : around)
-              candidates.push_back({fixed[i], fixed[j], u});
-        if (fixed.size() == 1)
+        if (fixed.size() == 2) {
+          for (int u : around)
+            candidates.push_back({fixed[0], fixed[1], u});
+        } else {
           for (size_t i = 0; i < around.size() && i < 12; ++i)
             for (size_t j = i + 1; j < around.size() && j < 12; ++j)
               candidates.push_back({fixed[0], around[i], around[j]});
+        }
       }
       for (auto& c : candidates)
         std::sort(c.begin(), c.end());
@@ -223,15 +213,45 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
       std::optional<std::array<int, 3>> best_c;
       size_t best_p = 0;
       // A first look at every 8th sample rejects most candidates (on real images nearly all)
-      // at an eighth of the cost; a misplaced triangle takes the best there is.
-      const double accept = misplaced ? 0.0 : options.replan_min;
+      // at an eighth of the cost; a misplaced triangle takes the best that is clearly consistent.
+      const double accept = misplaced ? options.place_min : options.replan_min;
       const size_t stride = xs.size() >= 64 ? 8 : 1;
+      // A misplaced triangle's candidates that match equally well are told apart by geometry:
+      // the plane of a facet passes through more of the placeable vertices around the triangle
+      // (its other corners, seen where the partner says) than a plane across two surfaces.
+      std::vector<int> ring;
+      if (misplaced) {
+        for (int k = 0; k < 3; ++k)
+          for (int j = tess.vertex_triangle_begin[size_t(tri.v[k])];
+               j < tess.vertex_triangle_begin[size_t(tri.v[k]) + 1]; ++j)
+            for (int u : tess.triangles[size_t(tess.vertex_triangles[size_t(j)])].v)
+              if (placeable[size_t(u)]) ring.push_back(u);
+        std::sort(ring.begin(), ring.end());
+        ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
+      }
+      const auto support = [&](const std::array<int, 3>& c, size_t p) {
+        const std::optional<Eigen::Matrix3d>& H = homography(c, p);
+        if (!H) return 0;
+        const double tol =
+            std::max(options.on_plane_min_px, options.on_plane_sigmas * partners[p].sigma_px);
+        int n = 0;
+        for (int u : ring) {
+          const auto& x_w = partners[p].x_in_w[size_t(u)];
+          if (!x_w) continue;
+          const Eigen::Vector3d y = *H * tess.vertices[size_t(u)].x_in_src.homogeneous();
+          n += y.z() > 0 && (y.hnormalized() - *x_w).norm() <= tol;
+        }
+        return n;
+      };
+      int best_support = -1;
       for (const auto& c : candidates) {
         if (stride > 1 && !misplaced && score(c, nullptr, stride) < accept - 0.2) continue;
         size_t p = 0;
         const double s = score(c, &p);
-        if (s < accept || s <= best_other) continue;
-        best_other = s, best_c = c, best_p = p;
+        if (s < accept) continue;
+        const int n = misplaced ? support(c, p) : 0;
+        if (n < best_support || (n == best_support && s <= best_other)) continue;
+        best_other = s, best_c = c, best_p = p, best_support = n;
       }
       if (best_c) {
         out.plane[t] = *best_c;
@@ -251,11 +271,6 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
         ++out.replanned;
         out.placed += misplaced;
       }
-    }
-    if (untextured) {
-      ++out.untextured;
-      out.weight[t] = float(options.untextured_weight);
-      continue;
     }
     if (best < 0) continue;
     ++out.scored;

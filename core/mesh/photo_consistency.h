@@ -49,25 +49,27 @@ struct ConsistencyPartner {
 };
 
 struct ConsistencyOptions {
-  double tau_grey = 10.0;      // Grey levels: d = tau gives weight exp(-1) ...
-  // ... or this times the median d of the triangles under their own planes, when larger (real
-  // photographs); 0: tau_grey alone.
-  double tau_median_factor = 1.5;
+  double tau_grey = 10.0;      // Grey levels: d = tau gives weight exp(-1).
   int max_samples = 256;       // Per triangle (a barycentric grid).
   int min_samples = 12;        // Fewer inside both images: the triangle is not scored.
   double floor_weight = 0.05;  // Weight of a fully inconsistent triangle (still fills gaps).
   bool select_planes = true;
   double replan_below = 0.3;  // Own consistency below which neighbours' planes are tried ...
   double replan_min = 0.95;   // ... and the best one is taken when it reaches this.
+  // A triangle with a corner the transfer cannot place takes the best plane through placeable
+  // vertices around it that reaches this (else it stays undrawable).
+  double place_min = 0.5;
+  // Grey-level standard deviation (over the triangle's samples) below which a triangle is flat
+  // (sky, a blank wall): a comparison says nothing about its plane (any plane matches a flat
+  // patch where the partner is flat too, and where the partner shows texture the patch is
+  // occluded there, not wrong), so it is not scored (weight 1) and plane selection leaves it
+  // alone. Measured on synthetic scenes not used for the reported figures (house, 5 views, 1 px
+  // noise; house-occluded, 4 views, 0.25 px): +0.3 and +0.5 dB.
+  double min_texture_grey = 2.0;
   // A corner of a replanned triangle lies on the chosen plane when that plane's homography takes
   // it to its match in the partner within max(on_plane_min_px, on_plane_sigmas * sigma_px).
   double on_plane_sigmas = 4.0;
   double on_plane_min_px = 1.5;
-  // Grey-level standard deviation (over the triangle's samples) below which a triangle is
-  // untextured: its plane cannot be confirmed by any comparison (a virtual plane across the sky
-  // matches as well as a real one), so its weight is `untextured_weight`, not 1.
-  double min_texture_grey = 2.0;
-  double untextured_weight = 0.3;
 };
 
 struct TriangleConsistency {
@@ -86,10 +88,7 @@ struct TriangleConsistency {
   int inconsistent = 0;  // Scored triangles with weight below 0.5 (after plane selection).
   int replanned = 0;     // Triangles drawn with another plane than their own corners'.
   int placed = 0;        // ... of which had a corner the transfer cannot place.
-  // Triangles whose grey levels vary less than ConsistencyOptions::min_texture_grey (sky, a
-  // blank wall): no comparison can confirm their plane, so they keep `untextured_weight`.
-  int untextured = 0;
-  double tau_grey = 0.0;  // The tau used (ConsistencyOptions::tau_median_factor).
+  int flat = 0;          // Not scored (ConsistencyOptions::min_texture_grey).
 };
 
 // `grey_v`: the source view's image (CV_8U).

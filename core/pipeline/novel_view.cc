@@ -310,7 +310,11 @@ ScenePrecomputation PrecomputeScene(const Scene& scene, const PrecomputeOptions&
     pre.meshes->Get(scene, pre.geometry, v, all);
   pre.geometry_ms = MsBetween(t0, t1);
   pre.mesh_ms = MsBetween(t1, SteadyClock::now());
-  if (options.densify) pre.subsets = std::make_shared<SceneSubsetCache>(options);
+  // A scene whose tracks are complete (scene field "tracks": "complete", as `synth` writes:
+  // every point a view shows is in it) has nothing for guided matching to find.
+  const auto tracks = scene.extra.find("tracks");
+  const bool complete = tracks != scene.extra.end() && *tracks == "complete";
+  if (options.densify && !complete) pre.subsets = std::make_shared<SceneSubsetCache>(options);
   return pre;
 }
 
@@ -333,8 +337,12 @@ NovelViewPlan PlanNovelView(const Scene& loaded, const ScenePrecomputation& pre,
   if (pre.subsets && options.densify) {
     std::vector<int> used = options.transfer.sources;
     if (used.empty()) used = Transfer(loaded, pre.geometry, doc, options.transfer).views;
+    // Sources that are no views are refused by the transfer below, with its message.
+    const bool valid = std::all_of(used.begin(), used.end(), [&](int v) {
+      return v >= 0 && v < int(loaded.views.size());
+    });
     const auto td = SteadyClock::now();
-    out.subset = pre.subsets->Get(loaded, used);
+    if (valid) out.subset = pre.subsets->Get(loaded, used);
     densify_ms = MsBetween(td, SteadyClock::now());
     if (out.subset) {
       sc = &out.subset->scene;
@@ -522,7 +530,7 @@ NovelViewPlan PlanNovelView(const Scene& loaded, const ScenePrecomputation& pre,
   const auto t2 = SteadyClock::now();
   out.timing_ms = {{"transfer", MsBetween(t0, t1) - std::max(0.0, densify_ms)},
                    {"plan", MsBetween(t1, t2)}};
-  if (densify_ms >= 0) out.timing_ms.push_back({"densify", densify_ms});
+  if (out.subset) out.timing_ms.push_back({"densify", densify_ms});
   return out;
 }
 

@@ -269,6 +269,9 @@ Scene ToScene(const SynthScene& synth) {
     scene.views.push_back(std::move(v));
   }
   if (synth.options.mark_tjunctions) MarkTJunctions(synth, &scene);
+  // Every point visible in a view is in it (exact visibility): a point a view lacks is hidden
+  // there, so guided matching (core/matching) would only find other surfaces' corners.
+  scene.extra["tracks"] = "complete";
   return scene;
 }
 

@@ -65,6 +65,13 @@ Fixture Make(int src, double noise_px) {
   return f;
 }
 
+// Some partner sees the vertex (the transfer can place it).
+bool Placeable(const Fixture& f, int v) {
+  for (const auto& p : f.partners)
+    if (p.x_in_w[size_t(v)]) return true;
+  return false;
+}
+
 double Area(const ViewTessellation& tess, int t) {
   const auto& v = tess.triangles[size_t(t)].v;
   return 0.5 * std::abs(Orient2d(tess.vertices[size_t(v[0])].x_in_src,
@@ -92,7 +99,7 @@ TEST_P(PlaneSelection, InconsistentTrianglesTakeThePlaneOfWhatTheyShow) {
     ASSERT_EQ(c.plane.size(), f.tess.triangles.size());
     ASSERT_EQ(c.moved_corners.size(), f.tess.triangles.size());
     int planar = 0, planar_consistent = 0, planar_replanned = 0, nonplanar = 0, nonplanar_low = 0,
-        replanned = 0, on_plane_moved = 0;
+        replanned = 0, on_plane_moved = 0, placed = 0, placed_on_facet = 0;
     double planar_weight = 0, nonplanar_weight = 0;
     for (size_t t = 0; t < f.tess.triangles.size(); ++t) {
       const int facet = f.truth.triangle_facet[t];
@@ -101,6 +108,24 @@ TEST_P(PlaneSelection, InconsistentTrianglesTakeThePlaneOfWhatTheyShow) {
       bool own_world = true;
       for (int k : f.tess.triangles[t].v)
         own_world = own_world && OnFacet(f, k, facet);
+      // A triangle with a corner no partner sees (the transfer cannot place it) has no plane of
+      // its own corners to keep: it takes one through placeable vertices around it. The pipeline
+      // triangulates only vertices another used view shares, so there such corners are T-junction
+      // marks (covered through the renderer by tests/pipeline/plan_visibility_test); this
+      // fixture triangulates every point of the view, so they are counted apart and reported.
+      bool misplaced = false;
+      for (int k : f.tess.triangles[t].v)
+        misplaced = misplaced || !Placeable(f, k);
+      if (misplaced) {
+        if (c.plane[t] != f.tess.triangles[t].v) {
+          bool on = true;
+          for (int k : c.plane[t])
+            on = on && OnFacet(f, k, facet);
+          ++placed;
+          placed_on_facet += on;
+        }
+        continue;
+      }
       if (f.truth.triangle_planar[t] && own_world) {
         ++planar;
         planar_consistent += c.weight[t] >= 0.5f;
@@ -137,10 +162,11 @@ TEST_P(PlaneSelection, InconsistentTrianglesTakeThePlaneOfWhatTheyShow) {
     std::printf(
         "[noise %.1f px, view %d] planar triangles %d (consistent %d, mean weight %.2f, given a "
         "coplanar neighbour's plane %d); non-planar keeping their plane %d (inconsistent %d, mean "
-        "weight %.2f); replanned %d (all sizes %d; corners on the plane moved %d)\n",
+        "weight %.2f); replanned %d (all sizes %d; corners on the plane moved %d); with an "
+        "unplaceable corner %d, on its facet's plane %d\n",
         noise, src, planar, planar_consistent, planar_weight / std::max(1, planar),
         planar_replanned, nonplanar, nonplanar_low, nonplanar_weight / std::max(1, nonplanar),
-        replanned, c.replanned, on_plane_moved);
+        replanned, c.replanned, on_plane_moved, placed, placed_on_facet);
     // The weight tells planar pieces from triangles across a discontinuity.
     ASSERT_GT(planar, 0);
     ASSERT_GT(nonplanar, 0);

@@ -49,6 +49,7 @@ struct Case {
   double noise_px = 0.0;
   bool select_planes = true;
   bool reverse_order = false;  // Control: each source's painter's order reversed.
+  int only_source = -1;        // >= 0: only that plan source is drawn (and scored).
 };
 
 struct Score {
@@ -97,6 +98,11 @@ Score RunCase(const Case& c) {
   if (c.reverse_order)
     for (SourcePlan& sp : plan.plan.sources)
       std::reverse(sp.triangles.begin(), sp.triangles.end());
+  if (c.only_source >= 0)
+    plan.plan.sources = {plan.plan.sources.at(size_t(c.only_source))};
+  std::vector<int> drawn_views;
+  for (const SourcePlan& sp : plan.plan.sources)
+    drawn_views.push_back(sp.view);
 
   // The same plan drawn from facet labels.
   Scene labels = scene;
@@ -110,6 +116,7 @@ Score RunCase(const Case& c) {
   out.encode_image = false;
   out.render.msaa_samples = 1;
   out.render.filter = render::TextureFilter::kNearest;
+  out.fill_holes = false;  // The plan's own visibility: holes stay holes (the fill is apart).
   const RenderedNovelView img = RenderNovelView(renderer, *textures, plan, out);
 
   // Per used source: where its tessellation has triangles (the domain it can paint from).
@@ -123,7 +130,7 @@ Score RunCase(const Case& c) {
   std::set<PointId> placed;
   for (const TransferredPoint& p : plan.transfer.points)
     if (p.valid) placed.insert(p.id);
-  for (int v : plan.transfer.views) {
+  for (int v : drawn_views) {
     const auto mesh = pre.meshes->Get(scene, pre.geometry, v, plan.transfer.views);
     cv::Mat mask(scene.views[size_t(v)].height, scene.views[size_t(v)].width, CV_8U, cv::Scalar(0));
     cv::Mat tri(mask.size(), CV_32S, cv::Scalar(-1));
@@ -248,12 +255,16 @@ TEST(PlanVisibilityControl, WithoutPlaneSelectionSeenPixelsFail) {
 }
 
 // Control: the check must fail when the order is wrong, else it would prove nothing. Each
-// source's painter's order reversed (measured: 98.9% in `turn_away`, 1,844 wrong pixels against
-// 443; the choice between sources hides part of it, since another source often covers the spot
-// without the overlap).
+// source's painter's order reversed. With every source drawn, the choice between sources hides
+// most of it (another source often covers the spot without the overlap: measured 99.4% right
+// reversed against 99.9% in `turn_away`, 964 wrong pixels against 203), so the control draws one
+// source alone: view 2, which sees the facet that turns away (measured 98.7% right reversed,
+// 1,778 wrong pixels against 266).
 TEST(PlanVisibilityControl, ReversedOrderFails) {
   if (!render::testing::GlAvailable()) GTEST_SKIP() << "no GL context";
-  Case c{"turn_away", synth::Preset::kHouseOccluded, mesh::testing::TurnAwayCamera, 0.0};
+  Case c{"turn_away_one_source", synth::Preset::kHouseOccluded, mesh::testing::TurnAwayCamera,
+         0.0};
+  c.only_source = 2;
   const Score proper = RunCase(c);
   c.name = "turn_away_reversed";
   c.reverse_order = true;

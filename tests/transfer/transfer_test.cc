@@ -357,17 +357,23 @@ TEST(Transfer, OnlyInjectedOutliersAreLeftWithoutAPosition) {
     SCOPED_TRACE(::testing::Message() << "seed " << sv::testing::TestSeed() << " sigma " << sigma);
     const auto X = RandomScene(rng, 400);
     Instance in = MakeInstance(X, {ArcCam(-0.35), ArcCam(0.35)}, ArcCam(0.1, 35), sigma, 60, rng);
-    // Move 12 points of source view 1 off their epipolar lines by 12-30 px (mismatches).
+    // Move 12 points of source view 1 off their epipolar lines by 12-30 px (mismatches):
+    // across the line, whose direction is that to the epipole (the image of view 0's centre).
     std::set<PointId> seeds, outliers;
     for (const Seed& s : in.doc.seeds)
       seeds.insert(s.id);
-    std::uniform_real_distribution<double> len(12.0, 30.0), angle(0.0, 2 * M_PI);
+    const Eigen::Vector3d e = in.sources[1].P() * in.sources[0].Center().homogeneous();
+    std::uniform_real_distribution<double> len(12.0, 30.0);
+    std::bernoulli_distribution side(0.5);
     for (ViewPoint& p : in.scene.views[1].points) {
       if (outliers.size() >= 12) break;
       if (seeds.count(p.id) || !in.scene.views[0].FindPoint(p.id)) continue;
-      const double a = angle(rng), l = len(rng);
-      p.x += l * std::cos(a);
-      p.y += l * std::sin(a);
+      const Eigen::Vector2d along = (e.head<2>() - e.z() * Eigen::Vector2d(p.x, p.y)).normalized();
+      const Eigen::Vector2d across(-along.y(), along.x());
+      const Eigen::Vector2d moved =
+          Eigen::Vector2d(p.x, p.y) + (side(rng) ? 1.0 : -1.0) * len(rng) * across;
+      p.x = moved.x();
+      p.y = moved.y();
       outliers.insert(p.id);
     }
     in.geometry = ComputeSceneGeometry(in.scene);
@@ -379,15 +385,12 @@ TEST(Transfer, OnlyInjectedOutliersAreLeftWithoutAPosition) {
       EXPECT_NE(j["reason"].get<std::string>().find("outlier of views 0-1"), std::string::npos)
           << j.dump();
     }
-    // A moved point can land near its own epipolar line by chance (then it is not an outlier of
-    // the geometry and is placed, wrongly but consistently): count only those truly off it.
-    int refused_outliers = 0;
     for (PointId id : outliers) {
       const TransferredPoint* p = r.Find(id);
       ASSERT_NE(p, nullptr);
-      refused_outliers += !p->valid;
+      EXPECT_FALSE(p->valid) << "outlier " << id << " placed";
     }
-    EXPECT_GE(refused_outliers, 10);
+    EXPECT_EQ(left_out.size(), outliers.size());
     for (const TransferredPoint& p : r.points) {
       if (outliers.count(p.id)) continue;
       EXPECT_TRUE(p.valid) << "point " << p.id << " (seed " << p.seed << "): " << p.reason;

@@ -33,7 +33,14 @@ using ::sv::testing::TempDir;
 using ::sv::testing::WriteFileSet;
 using ::testing::HasSubstr;
 
-ImportedScene ImportFiles(const FileSet& files, const ImportOptions& options = {}) {
+// The endpoint-snap contract alone (line chains are tested by themselves below).
+ImportOptions SnapOnly() {
+  ImportOptions o;
+  o.chain_lines = false;
+  return o;
+}
+
+ImportedScene ImportFiles(const FileSet& files, const ImportOptions& options = SnapOnly()) {
   TempDir dir;
   WriteFileSet(files, dir.path());
   return ReadVggDirectory(dir.path(), options);
@@ -111,7 +118,7 @@ TEST(VggImport, GoodFixtureFollowsTheContract) {
 
 TEST(VggImport, SnapToleranceDecidesWhichSegmentsBecomeEdges) {
   // Segment 6 of view 0 starts 3.11 px from corner 1: an edge at 3.2 px, not at the default.
-  ImportOptions options;
+  ImportOptions options = SnapOnly();
   options.snap_tolerance_px = 3.2;
   const ImportedScene wide = ImportFiles(GoodVggFiles(), options);
   EXPECT_EQ(wide.report.views[0].snap.snapped, 3u);
@@ -126,6 +133,40 @@ TEST(VggImport, SnapToleranceDecidesWhichSegmentsBecomeEdges) {
   EXPECT_EQ(exact.scene.views[0].edges[0].b, 3);
   options.snap_tolerance_px = -1;
   EXPECT_THROW(ImportFiles(GoodVggFiles(), options), InputError);
+}
+
+TEST(VggImport, LineChainsJoinTheCornersOnASegment) {
+  // A segment from (0, 0) to (100, 0): corners 1..4 lie on it (within 0.8 px, one 2 px past an
+  // end), 5 is 1.5 px off its line, 6 lies on the line but 20 px past the end, 7 is far away.
+  const std::vector<ViewPoint> pts = {{1, -2, 0.3},  {2, 30, -0.8}, {3, 60, 0.5}, {4, 100.5, 0},
+                                      {5, 45, 1.5},  {6, 120, 0},   {7, 50, 40}};
+  const ChainResult r = ChainSegmentsThroughPoints({{0, 0, 100, 0}, {50, 40, 60, 60}}, pts, 1.0,
+                                                   3.0, {{3, 4}});
+  EXPECT_EQ(r.chained, 1u);  // The second segment has one corner on it only.
+  // Consecutive along the segment: 1-2, 2-3, 3-4 (already an edge: not repeated).
+  ASSERT_EQ(r.edges.size(), 2u);
+  EXPECT_EQ(r.edges[0].a, 1);
+  EXPECT_EQ(r.edges[0].b, 2);
+  EXPECT_EQ(r.edges[1].a, 2);
+  EXPECT_EQ(r.edges[1].b, 3);
+  // The noise of the corners about the lines, from those within the snap distance of an end.
+  // Corners 1 and 4 (0.3 and 0 px off the line): the upper median of two, 0.3 px.
+  EXPECT_NEAR(CornerLineNoisePx({{0, 0, 100, 0}}, pts, 3.0), 1.4826 * 0.3, 1e-9);
+}
+
+TEST(VggImport, LineChainsAddEdgesOnTopOfTheSnappedOnes) {
+  const ImportedScene snap = ImportFiles(GoodVggFiles());
+  const ImportedScene chain = ImportFiles(GoodVggFiles(), ImportOptions{});
+  size_t snapped = 0, chained = 0;
+  for (size_t v = 0; v < snap.scene.views.size(); ++v) {
+    snapped += snap.scene.views[v].edges.size();
+    chained += chain.scene.views[v].edges.size();
+    // Every snapped edge is still there.
+    for (const ViewEdge& e : snap.scene.views[v].edges)
+      EXPECT_TRUE(std::any_of(chain.scene.views[v].edges.begin(), chain.scene.views[v].edges.end(),
+                              [&](const ViewEdge& f) { return f.a == e.a && f.b == e.b; }));
+  }
+  EXPECT_EQ(chained, snapped + chain.report.snap.chain_edges);
 }
 
 TEST(VggImport, SnapPicksTheNearestPointAndBreaksTiesByLowerId) {
@@ -576,8 +617,9 @@ TEST(VggImportMerton, ThreeViewsWithIdsFollowingTheContract) {
   size_t edges = 0;
   for (const auto& v : imp.scene.views)
     edges += v.edges.size();
-  EXPECT_EQ(edges, imp.report.snap.snapped);
-  EXPECT_GT(edges, 0u);
+  // The snapped segments, and the chains of tracked corners that segments pass through.
+  EXPECT_EQ(edges, imp.report.snap.snapped + imp.report.snap.chain_edges);
+  EXPECT_GT(imp.report.snap.chain_edges, imp.report.snap.snapped);
 
   TempDir tmp;
   const auto write_start = std::chrono::steady_clock::now();
