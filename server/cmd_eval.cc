@@ -40,6 +40,9 @@ struct EvalArgs {
   double min_weight = -1;
   bool no_fill = false;
   bool no_densify = false;
+  std::string filter = "auto";
+  std::string composition = "blend";
+  bool no_groups = false;
 };
 
 void WriteBytes(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes) {
@@ -65,6 +68,9 @@ void RunEval(const EvalArgs& a) {
   if (a.min_weight >= 0) o.novel.plan.min_weight = float(a.min_weight);
   o.output.fill_holes = !a.no_fill;
   o.novel.densify = !a.no_densify;
+  o.output.render.filter = render::ParseTextureFilter(a.filter, "--filter");
+  o.output.render.composition = render::ParseComposition(a.composition, "--composition");
+
   if (a.panel_width < 64 || a.panel_width > 4096)
     throw InputError("--panel-width: " + std::to_string(a.panel_width) + " is not in 64..4096");
   render::GlContextOptions gl;
@@ -78,7 +84,9 @@ void RunEval(const EvalArgs& a) {
 
   const auto t0 = SteadyClock::now();
   const Scene scene = LoadScene(a.scene_dir);
-  const ScenePrecomputation pre = PrecomputeScene(scene);
+  PrecomputeOptions precompute;
+  precompute.planar_groups = !a.no_groups;
+  const ScenePrecomputation pre = PrecomputeScene(scene, precompute);
   std::shared_ptr<render::GlShareGroup> group;
   try {
     group = render::GlShareGroup::Create(gl);
@@ -160,9 +168,10 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--panel-width", args->panel_width, "contact sheet panel width in pixels")
       ->capture_default_str();
   cmd->add_flag("--depth", args->depth,
-               "compose sources by projective depth between them, then quality (comparisons)");
-  cmd->add_flag("--all-triangles", args->all_triangles,
-                "let every triangle of a source compete for a pixel by depth, not only its topmost");
+                "compose sources by projective depth between them, then quality (comparisons)");
+  cmd->add_flag(
+      "--all-triangles", args->all_triangles,
+      "let every triangle of a source compete for a pixel by depth, not only its topmost");
   cmd->add_option("--depth-tolerance", args->depth_tolerance,
                   "px of parallax within which two surfaces count as one (comparisons)");
   cmd->add_option("--distrust", args->distrust,
@@ -172,6 +181,15 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_flag("--no-fill", args->no_fill, "leave disocclusion holes unfilled (comparisons)");
   cmd->add_flag("--no-densify", args->no_densify,
                 "do not densify among the sources of each view (comparisons)");
+  cmd->add_flag("--no-groups", args->no_groups,
+                "fill every triangle by its own map, not one homography per planar group "
+                "(comparisons)");
+  cmd->add_option("--composition", args->composition,
+                  "how sources combine: blend (default), best, priority (comparisons)")
+      ->capture_default_str();
+  cmd->add_option("--filter", args->filter,
+                  "texture filter: auto, bilinear, trilinear, anisotropic (comparisons)")
+      ->capture_default_str();
   cmd->add_option("--gl", args->gl, "GL backend: auto (EGL, then OSMesa), egl or osmesa")
       ->capture_default_str();
   cmd->callback([args] { RunEval(*args); });

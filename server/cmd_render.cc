@@ -29,7 +29,7 @@ struct RenderArgs {
   std::string overlay;
   std::string gl = "auto";
   std::string method;
-  std::string composition = "best";
+  std::string composition = "blend";
   int msaa = 4;
   int quality = codec::kDefaultJpegQuality;
   std::string background = "0,0,0";
@@ -159,7 +159,7 @@ void AddRenderCommand(CLI::App& app) {
   cmd->add_option("--method", args->method,
                   "transfer method: all-seeds (default), paper, epipolar");
   cmd->add_option("--composition", args->composition,
-                  "how sources combine: best (per sample, default), blend, priority")
+                  "how sources combine: blend (default), best (per sample), priority")
       ->capture_default_str();
   cmd->add_option("--msaa", args->msaa, "MSAA samples (1 = off)")->capture_default_str();
   cmd->add_option("--quality", args->quality, "JPEG quality 1..100")->capture_default_str();

@@ -269,8 +269,7 @@ namespace {
 template <class TakingPart>
 std::optional<Eigen::Vector2d> PredictFromThirdView(const Scene& scene,
                                                     const SceneGeometry& geometry, PointId id,
-                                                    int from, int to,
-                                                    const Eigen::Vector2d& x_from,
+                                                    int from, int to, const Eigen::Vector2d& x_from,
                                                     const TakingPart& taking_part) {
   const auto F_from = geometry.Fundamental(from, to);
   if (!F_from) return std::nullopt;
@@ -289,8 +288,7 @@ std::optional<Eigen::Vector2d> PredictFromThirdView(const Scene& scene,
     const Eigen::Vector3d l2 = *F_c * Eigen::Vector3d(q.x, q.y, 1.0);
     const double n1 = l1.head<2>().norm(), n2 = l2.head<2>().norm();
     if (!(n1 > 0 && n2 > 0)) continue;
-    const double sine =
-        std::abs(l1.x() * l2.y() - l1.y() * l2.x()) / (n1 * n2);
+    const double sine = std::abs(l1.x() * l2.y() - l1.y() * l2.x()) / (n1 * n2);
     const Eigen::Vector3d x = l1.cross(l2);
     if (sine > best_sine && std::abs(x.z()) > 1e-12 * x.head<2>().norm()) {
       best_sine = sine;

@@ -162,8 +162,7 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
     // keeps its plane: nothing says it is wrong); a triangle with a corner the transfer cannot
     // place needs a plane in any case.
     const bool misplaced = own_placed < 3 && own_placed > 0;
-    if (options.select_planes &&
-        (misplaced || (best >= 0 && best < options.replan_below))) {
+    if (options.select_planes && (misplaced || (best >= 0 && best < options.replan_below))) {
       // Every fully placeable triangle sharing a corner with t (its edge neighbours among them).
       candidates.clear();
       for (int k = 0; k < 3; ++k)
@@ -264,7 +263,8 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
           if (v == (*best_c)[0] || v == (*best_c)[1] || v == (*best_c)[2]) continue;
           const auto& x_w = part.x_in_w[size_t(v)];
           const Eigen::Vector3d y = H * tess.vertices[size_t(v)].x_in_src.homogeneous();
-          if (!placeable[size_t(v)] || !x_w || !(y.z() > 0) || (y.hnormalized() - *x_w).norm() > tol)
+          if (!placeable[size_t(v)] || !x_w || !(y.z() > 0) ||
+              (y.hnormalized() - *x_w).norm() > tol)
             out.moved_corners[t] |= std::uint8_t(1u << k);
         }
         best = best_other;

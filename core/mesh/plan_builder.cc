@@ -1,7 +1,7 @@
 #include "core/mesh/plan_builder.h"
 
-#include <Eigen/LU>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <cmath>
 
@@ -69,8 +69,7 @@ std::optional<PlaneDepth> PlaneDepthFromHomography(const Eigen::Matrix3d& src_fr
   const double aa = QA.squaredNorm();
   if (!(aa > 0)) return std::nullopt;
   const double alpha = (QH.array() * QA.array()).sum() / aa;
-  if (!std::isfinite(alpha) || std::abs(alpha) * std::sqrt(aa) < 1e-9)
-    return std::nullopt;
+  if (!std::isfinite(alpha) || std::abs(alpha) * std::sqrt(aa) < 1e-9) return std::nullopt;
   const Eigen::RowVector3d a = (e.transpose() * (H - alpha * A)) / (ee * alpha);
   PlaneDepth out;
   const double cc = d.C_novel.squaredNorm();
@@ -346,6 +345,28 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
       VisibilityCompatibleOrder(*graph, request.epipoles.novel_centre_in_src);
   counts->order_cycles_broken += order.cycles_broken;
 
+  // One homography per usable planar group, fitted to its vertices' novel positions (not to any
+  // triangle's overrides); a group that the fit does not explain within its noise is not used.
+  std::vector<std::optional<Eigen::Matrix3d>> group_src_from_dst;
+  if (request.groups != nullptr && request.groups->group_of_triangle.size() == num_tri) {
+    group_src_from_dst.resize(request.groups->vertices.size());
+    std::vector<Eigen::Vector2d> a, b;
+    for (size_t g = 0; g < request.groups->vertices.size(); ++g) {
+      a.clear();
+      b.clear();
+      double sigma = 0.0;
+      for (int v : request.groups->vertices[g])
+        if (novel[size_t(v)].valid) {
+          a.push_back(tess.vertices[size_t(v)].x_in_src);
+          b.push_back(novel[size_t(v)].x);
+          sigma = std::max(sigma, novel[size_t(v)].sigma);
+        }
+      if (a.size() < 4) continue;
+      const auto fit = FitHomography(a, b);
+      if (!fit || fit->max_residual_px > std::max(1.0, 3.0 * sigma)) continue;
+      group_src_from_dst[g] = fit->dst_from_src.inverse();
+    }
+  }
   std::vector<std::optional<CornerDepth>> corner_depth(tess.vertices.size());
   for (int t : order.order) {
     const auto& c = corners[t];
@@ -402,9 +423,15 @@ SourcePlan BuildSourcePlan(const SourceRequest& request, TriangleCounts* counts,
     // pixels), the data cannot tell them apart and the affine map, with far less variance, fills
     // the triangle. Noise-free corners keep the exact projective map. Measured (tests/pipeline):
     // 0.5 px noise 25.2 -> 28.1 dB, Merton 21.2 -> 21.6 dB, noise-free unchanged.
-    if (AffineSuffices(pt, request.epipoles.src_centre_in_novel,
-                       (c[0].sigma + c[1].sigma + c[2].sigma) / 3.0))
+    const int group = group_src_from_dst.empty() || overridden[t] || replanned[t]
+                          ? -1
+                          : request.groups->group_of_triangle[size_t(t)];
+    if (group >= 0 && group_src_from_dst[size_t(group)]) {
+      pt.src_from_dst = *group_src_from_dst[size_t(group)];
+    } else if (AffineSuffices(pt, request.epipoles.src_centre_in_novel,
+                              (c[0].sigma + c[1].sigma + c[2].sigma) / 3.0)) {
       pt.src_from_dst = AffineSrcFromDst(pt);
+    }
     pt.source_triangle = t;
     pt.quality = float(TriangleQuality(pt, (c[0].sigma + c[1].sigma + c[2].sigma) / 3.0));
     if (tc != nullptr && tc->weight.size() == num_tri) pt.quality *= tc->weight[size_t(t)];

@@ -29,6 +29,7 @@
 
 #include "core/mesh/oriented_epipole.h"
 #include "core/mesh/photo_consistency.h"
+#include "core/mesh/planar_groups.h"
 #include "core/mesh/tessellation.h"
 #include "core/mesh/tjunction.h"
 #include "core/mesh/visibility_order.h"
@@ -104,6 +105,9 @@ struct SourceRequest {
   // The request's projective frame (all sources of one plan share it); without it the source's
   // triangles have no depth (PlanTriangle::has_depth).
   std::optional<DepthCameras> depth;
+  // Planar groups of the tessellation (planar_groups.h): each usable group's triangles are filled
+  // by one homography fitted to all its vertices. Null: every triangle its own map.
+  const PlanarGroups* groups = nullptr;
   // Homography mode (a planar scene, a pure rotation: "model only what the scene needs"): one
   // homography maps the whole source view, so every vertex goes where it puts it and every
   // triangle is filled by its inverse, exactly; no epipoles, order, culling or T-junctions.

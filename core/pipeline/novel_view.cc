@@ -154,9 +154,9 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
   m->views = views;
   const SceneView& full = scene.views[size_t(view)];
   // Keep the points another used view shares (transferable) and those of excluded regions; with
-  // keep_all_points every point (the others are placed by a neighbouring plane, photo_consistency.h,
-  // and keep their edges in the triangulation: an occluder's outline through a T-junction only
-  // this view shows).
+  // keep_all_points every point (the others are placed by a neighbouring plane,
+  // photo_consistency.h, and keep their edges in the triangulation: an occluder's outline through a
+  // T-junction only this view shows).
   std::unordered_set<PointId> keep;
   for (const ViewPoint& p : full.points)
     for (int w : views)
@@ -226,6 +226,8 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
     }
     m->consistency =
         mesh::ScoreTriangleConsistency(m->tess, grey(view), partners, options_.consistency);
+    if (options_.planar_groups)
+      m->groups = mesh::FindPlanarGroups(m->tess, partners, m->consistency, options_.groups);
   } else {
     m->consistency.weight.assign(m->tess.triangles.size(), 1.0f);
   }
@@ -338,9 +340,8 @@ NovelViewPlan PlanNovelView(const Scene& loaded, const ScenePrecomputation& pre,
     std::vector<int> used = options.transfer.sources;
     if (used.empty()) used = Transfer(loaded, pre.geometry, doc, options.transfer).views;
     // Sources that are no views are refused by the transfer below, with its message.
-    const bool valid = std::all_of(used.begin(), used.end(), [&](int v) {
-      return v >= 0 && v < int(loaded.views.size());
-    });
+    const bool valid = std::all_of(used.begin(), used.end(),
+                                   [&](int v) { return v >= 0 && v < int(loaded.views.size()); });
     const auto td = SteadyClock::now();
     if (valid) out.subset = pre.subsets->Get(loaded, used);
     densify_ms = MsBetween(td, SteadyClock::now());
@@ -408,6 +409,7 @@ NovelViewPlan PlanNovelView(const Scene& loaded, const ScenePrecomputation& pre,
     req.tess = &m.tess;
     req.graph = &m.graph;
     req.consistency = &m.consistency;
+    req.groups = &m.groups;
     req.F_novel_from_src = link.F_novel_from_src;
     req.novel = mesh::NovelVerticesById(*req.tess, by_id);
     if (link.H_novel_from_src) {

@@ -22,6 +22,7 @@
 #include "core/matching/guided_matching.h"
 #include "core/mesh/photo_consistency.h"
 #include "core/mesh/plan_builder.h"
+#include "core/mesh/planar_groups.h"
 #include "core/mesh/tessellation.h"
 #include "core/mesh/tjunction.h"
 #include "core/mesh/visibility_order.h"
@@ -46,6 +47,8 @@ struct PrecomputeOptions {
   mesh::TJunctionOptions tjunction;
   mesh::ConsistencyOptions consistency;
   bool photo_consistency = true;  // Off: every triangle weighs 1 (comparisons).
+  bool planar_groups = true;      // Off: every triangle filled by its own eq. (2) map.
+  mesh::PlanarGroupOptions groups;
   // Triangulate every point of a view, not only those another used view shares (the others are
   // placed by a neighbouring plane; photo_consistency.h). Off: measured worse (more holes and
   // points placed on wrong planes) on the synthetic occlusion scenes.
@@ -66,6 +69,7 @@ struct SourceMesh {
   // Photo-consistency of each triangle with the other used views (mesh/photo_consistency.h);
   // all 1 when the scene's images are not decoded.
   mesh::TriangleConsistency consistency;
+  mesh::PlanarGroups groups;  // Triangles of one plane (mesh/planar_groups.h).
   double build_ms = 0.0;
   std::size_t Bytes() const;
 };

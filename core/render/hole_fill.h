@@ -14,7 +14,8 @@
 namespace sv::render {
 
 struct HoleFillOptions {
-  int max_gap_px = 96;  // A pixel farther than this from covered pixels (row and column) stays a hole.
+  int max_gap_px =
+      96;  // A pixel farther than this from covered pixels (row and column) stays a hole.
 };
 
 // `bgra`: CV_8UC4, straight alpha (0 = uncovered, partial at antialiased edges; partial pixels

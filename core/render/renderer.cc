@@ -30,8 +30,7 @@ struct Vertex {
 };
 static_assert(sizeof(Vertex) == 8 * sizeof(float));
 
-constexpr GLuint kAttribNdc = 0, kAttribQ = 1, kAttribQuality = 2, kAttribDet = 3,
-                 kAttribDepth = 4;
+constexpr GLuint kAttribNdc = 0, kAttribQ = 1, kAttribQuality = 2, kAttribDet = 3, kAttribDepth = 4;
 
 const char* kDrawVertex = R"(
 in vec2 ndc;
@@ -725,8 +724,8 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
         AllocRenderbuffer(&m.depth_rb, GL_DEPTH24_STENCIL8, 1, plan.width, plan.height);
         m.depth_fbo = GlFramebuffer::Create();
         gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, m.depth_fbo.id());
-        gl.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
-                                   m.depth_rb.id());
+        gl.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT,
+                                   GL_RENDERBUFFER, m.depth_rb.id());
         gl.DrawBuffers(1, color_only);
         m.depth_width = plan.width, m.depth_height = plan.height;
       }

@@ -7,29 +7,34 @@
 // visibility-compatible order of section 5.3.2): later triangles overwrite earlier ones.
 //
 // Combining several sources (Fig. 14 j), selectable so that benchmarks can compare them:
-//  * kBestQuality (default): per sample (MSAA), the source whose topmost triangle there has the
-//    highest quality wins; sources that do not cover the sample fill it (the gaps of Fig. 11 f, g),
-//    and antialiased seams mix the covering sources sample by sample. Quality = the plan's
+//  * kBlend (default): every source is drawn into its own layer (its triangles in painter's
+//    order); per pixel the layers are averaged with weights coverage x quality. Two sources that
+//    see the same surface carry independent registration noise, so their average is nearer the
+//    truth than either; where they disagree (a surface one of them does not see) it ghosts
+//    instead of showing one wrong picture. Measured on leave-one-out renders of synthetic scenes
+//    that the reported figures do not use (house, 5 views, 1 px noise, each view from its
+//    neighbours: 25.0 -> 26.2 dB; house-occluded, 4 views, 0.25 px, each view from the others:
+//    24.4 -> 24.9 dB, gross errors 3.0 -> 2.8%), against kBestQuality. Gating the average by
+//    colour agreement with the best layer, or sharpening the weights (quality^p), measured worse
+//    on the same scenes. Costs a layer pass per source plus a composition pass.
+//  * kBestQuality: per sample (MSAA), the source whose topmost triangle there has the highest
+//    quality wins; sources that do not cover the sample fill it (the gaps of Fig. 11 f, g), and
+//    antialiased seams mix the covering sources sample by sample. Quality = the plan's
 //    PlanTriangle::quality (mesh module: uncertainty, foreshortening), times, when
 //    weight_by_sampling is on, min(1, s) with s = |det d(src)/d(dst)| the source pixels per novel
 //    pixel at that fragment (|det H| / w^3): a source that magnifies has less detail to give.
 //    One pass into one multisample buffer: each source's triangles are drawn in reverse painter's
 //    order under a stencil test that lets only the first (= topmost) triangle of a source touch a
-//    sample, and a depth test on 1 / (2 + quality) that keeps the best source so far.
-//    Why default: it never mixes two sources' pixels inside a surface, so small registration
-//    errors between sources do not ghost, and it still uses every source where the best is absent.
-//  * kBlend: every source is drawn into its own layer; per pixel the layers are averaged with
-//    weights coverage x quality. Hides seams between sources, ghosts wherever the sources disagree;
-//    costs a layer pass per source plus a composition pass.
+//    sample, and a depth test on 1 / (2 + quality) that keeps the best source so far. It never
+//    mixes two sources' pixels inside a surface (no ghosts, but every registration error shows).
+//    With depth keys (RenderOptions::depth_test and a plan whose triangles have depth), the test
+//    is on projective depth between sources first: the nearest surface wins, the better-sampled
+//    source within the plan's depth tolerance.
 //  * kSourcePriority: sources ranked once by their area-weighted mean triangle quality fill the
 //    buffer best first (a stencil test lets a source write only samples no better source has
 //    covered; its own triangles still overwrite each other in painter's order). Coarsest: a whole
 //    source wins, not a triangle. A baseline.
-// None of these can resolve occlusion *between* sources (a surface that source A does not see is
-// absent from A's triangles, and A then shows what lies behind it); the plan would need a
-// cross-source order for that. Per-triangle quality (kBestQuality) limits the damage where the
-// plan marks such triangles down.
-//
+
 // Texture filtering: mipmaps are on by default because under strong perspective the warp minifies
 // the source by large factors and plain bilinear aliases (measured on white noise at 4x
 // minification: RMS error vs. the area average 32 grey levels bilinear, 1.1 trilinear). kAuto
@@ -72,7 +77,7 @@ inline constexpr int kMaxLayeredSources = 16;
 inline constexpr int kMaxSources = 255;
 
 struct RenderOptions {
-  Composition composition = Composition::kBestQuality;
+  Composition composition = Composition::kBlend;
   int msaa_samples = 4;  // 1 = off; clamped to GL_MAX_SAMPLES.
   // kTrilinear/kAnisotropic fall back to kBilinear for textures uploaded without mipmaps, and
   // kAnisotropic to kTrilinear without the anisotropic extension.

@@ -34,8 +34,8 @@ std::vector<PinholeCamera> PanCameras(const ArcPath& path, const Vector3d& targe
     const Vector3d d = target - eye;
     const Vector3d turned(std::cos(a) * d.x() - std::sin(a) * d.y(),
                           std::sin(a) * d.x() + std::cos(a) * d.y(), d.z());
-    cams.push_back(LookAt(eye, eye + turned, Vector3d::UnitZ(), path.focal_px, path.width,
-                          path.height));
+    cams.push_back(
+        LookAt(eye, eye + turned, Vector3d::UnitZ(), path.focal_px, path.width, path.height));
   }
   return cams;
 }

@@ -200,8 +200,8 @@ SynthScene Synthesize(const World& world, const SynthOptions& options) {
   const bool pan = world.name == PresetName(Preset::kRotation);
   const std::vector<PinholeCamera> cams =
       !options.cameras.empty() ? options.cameras
-      : pan                    ? PanCameras(options.path, world.look_at, 0.4 * options.path.span_deg)
-                               : ArcCameras(options.path, world.look_at);
+      : pan ? PanCameras(options.path, world.look_at, 0.4 * options.path.span_deg)
+            : ArcCameras(options.path, world.look_at);
   auto make = [&](const PinholeCamera& cam, const std::string& name) {
     return options.render ? MakeGroundTruthView(world, cam, name, options.view)
                           : MakeGroundTruthViewNoRender(world, cam, name, options.view);

@@ -1,13 +1,12 @@
 #include "core/vgg/vgg_import.h"
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
-
-#include <Eigen/Core>
 
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
@@ -297,7 +296,8 @@ double CornerLineNoisePx(const std::vector<LineSegment>& segments,
     const Eigen::Vector2d u = (b - a) / len, n(-u.y(), u.x());
     for (const ViewPoint& p : points) {
       const Eigen::Vector2d x(p.x, p.y);
-      if ((x - a).norm() <= snap_px || (x - b).norm() <= snap_px) d.push_back(std::abs(n.dot(x - a)));
+      if ((x - a).norm() <= snap_px || (x - b).norm() <= snap_px)
+        d.push_back(std::abs(n.dot(x - a)));
     }
   }
   if (d.empty()) return 0.0;
@@ -626,8 +626,9 @@ std::string FormatImportReport(const ImportReport& r) {
     << " unsnapped, " << r.snap.dropped_same_point << " on one point, " << r.snap.dropped_duplicate
     << " duplicates)\n";
   if (r.snap.chained > 0)
-    s << "line chains: " << r.snap.chained << " segments pass through two or more tracked corners: "
-      << r.snap.chain_edges << " more edges between consecutive ones\n";
+    s << "line chains: " << r.snap.chained
+      << " segments pass through two or more tracked corners: " << r.snap.chain_edges
+      << " more edges between consecutive ones\n";
   if (!r.line_matches.file.empty()) {
     const LineMatchReport& lm = r.line_matches;
     s << "line matches: " << lm.rows << " rows in " << RelativeName(lm.file, d) << "; "

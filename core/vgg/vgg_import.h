@@ -16,9 +16,9 @@
 //  - Edges: a segment x0 y0 x1 y1 of 2D/<stem>.lines becomes an edge of view v when both endpoints
 //    lie within the snap tolerance of tracked corners of that view (corners that are scene points),
 //    two different ones; duplicates are dropped. Besides, every segment gives the chain of tracked
-//    corners lying on it (ChainSegmentsThroughPoints): consecutive ones become edges. 2D/nview-lines,
-//    when present, is only validated and used to report whether the snapped edges of matched lines
-//    agree across views.
+//    corners lying on it (ChainSegmentsThroughPoints): consecutive ones become edges.
+//    2D/nview-lines, when present, is only validated and used to report whether the snapped edges
+//    of matched lines agree across views.
 //  - READMEs are never read: column counts come from the files themselves.
 // Everything read is validated (numbers finite, indices in range, every image decoded, corners
 // inside their image); errors are InputError naming the file, line, column, value and what is

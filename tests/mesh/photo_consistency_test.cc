@@ -145,8 +145,8 @@ TEST_P(PlaneSelection, InconsistentTrianglesTakeThePlaneOfWhatTheyShow) {
       // The chosen plane is the facet most of the triangle shows: its corners lie on it.
       for (int k : c.plane[t])
         EXPECT_TRUE(OnFacet(f, k, facet))
-            << "view " << src << " triangle " << t << " given the plane of vertices " << c.plane[t][0]
-            << ", " << c.plane[t][1] << ", " << c.plane[t][2];
+            << "view " << src << " triangle " << t << " given the plane of vertices "
+            << c.plane[t][0] << ", " << c.plane[t][1] << ", " << c.plane[t][2];
       // Every corner off that facet moves (kept, it would bend the triangle out of the plane);
       // corners on it stay, unless the partner cannot confirm it (not seen there).
       for (int k = 0; k < 3; ++k) {

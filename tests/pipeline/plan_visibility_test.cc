@@ -98,8 +98,7 @@ Score RunCase(const Case& c) {
   if (c.reverse_order)
     for (SourcePlan& sp : plan.plan.sources)
       std::reverse(sp.triangles.begin(), sp.triangles.end());
-  if (c.only_source >= 0)
-    plan.plan.sources = {plan.plan.sources.at(size_t(c.only_source))};
+  if (c.only_source >= 0) plan.plan.sources = {plan.plan.sources.at(size_t(c.only_source))};
   std::vector<int> drawn_views;
   for (const SourcePlan& sp : plan.plan.sources)
     drawn_views.push_back(sp.view);
@@ -262,8 +261,7 @@ TEST(PlanVisibilityControl, WithoutPlaneSelectionSeenPixelsFail) {
 // 1,778 wrong pixels against 266).
 TEST(PlanVisibilityControl, ReversedOrderFails) {
   if (!render::testing::GlAvailable()) GTEST_SKIP() << "no GL context";
-  Case c{"turn_away_one_source", synth::Preset::kHouseOccluded, mesh::testing::TurnAwayCamera,
-         0.0};
+  Case c{"turn_away_one_source", synth::Preset::kHouseOccluded, mesh::testing::TurnAwayCamera, 0.0};
   c.only_source = 2;
   const Score proper = RunCase(c);
   c.name = "turn_away_reversed";

@@ -138,10 +138,10 @@ TEST(VggImport, SnapToleranceDecidesWhichSegmentsBecomeEdges) {
 TEST(VggImport, LineChainsJoinTheCornersOnASegment) {
   // A segment from (0, 0) to (100, 0): corners 1..4 lie on it (within 0.8 px, one 2 px past an
   // end), 5 is 1.5 px off its line, 6 lies on the line but 20 px past the end, 7 is far away.
-  const std::vector<ViewPoint> pts = {{1, -2, 0.3},  {2, 30, -0.8}, {3, 60, 0.5}, {4, 100.5, 0},
-                                      {5, 45, 1.5},  {6, 120, 0},   {7, 50, 40}};
-  const ChainResult r = ChainSegmentsThroughPoints({{0, 0, 100, 0}, {50, 40, 60, 60}}, pts, 1.0,
-                                                   3.0, {{3, 4}});
+  const std::vector<ViewPoint> pts = {{1, -2, 0.3}, {2, 30, -0.8}, {3, 60, 0.5}, {4, 100.5, 0},
+                                      {5, 45, 1.5}, {6, 120, 0},   {7, 50, 40}};
+  const ChainResult r =
+      ChainSegmentsThroughPoints({{0, 0, 100, 0}, {50, 40, 60, 60}}, pts, 1.0, 3.0, {{3, 4}});
   EXPECT_EQ(r.chained, 1u);  // The second segment has one corner on it only.
   // Consecutive along the segment: 1-2, 2-3, 3-4 (already an edge: not repeated).
   ASSERT_EQ(r.edges.size(), 2u);

@@ -1,0 +1,59 @@
+// Planar groups: the triangles of a source view's tessellation that lie on one plane, found at
+// scene load, so that each facet is texture-mapped by ONE homography fitted to all of its
+// vertices (goes beyond the paper, which fills each triangle by its own eq. (2) map). Eq. (2) from
+// three corners and the epipoles passes through the corners exactly, so the noise of those three
+// corners is the whole error of the map, amplified where a side points at the epipole; a
+// least-squares homography over the n vertices of a facet averages that noise (about 1 / sqrt(n)
+// of it at the centre of the facet). "Model only what the scene needs": a wall of twenty points
+// is one plane, not thirty independent ones.
+//
+// Grouping (per source view and set of used views): triangles drawn with their own plane whose
+// corners a partner view sees are grown from the largest one across shared edges; a neighbour
+// joins when its new corner, mapped into the partner by the group's homography (eq. (2) while the
+// group has three vertices, then the least-squares fit of all of them), lands within
+// max(min_px, sigmas x the pair's noise) of where the partner sees it. The constrained edges of
+// the tessellation do not stop the growth: a window painted on a wall is the wall's plane.
+//
+// Per request (plan_builder.h) the group's homography from the source into the novel view is
+// fitted to its vertices' novel positions and fills every triangle of the group; the triangles'
+// corners stay where the transfer puts them (shared with the neighbours: no cracks). A group
+// whose fit leaves a vertex off by more than the tolerance is not used (each triangle keeps its
+// own map).
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "core/mesh/photo_consistency.h"
+#include "core/mesh/tessellation.h"
+
+namespace sv::mesh {
+
+struct PlanarGroupOptions {
+  double min_px = 1.0;
+  double sigmas = 3.0;
+  int min_vertices = 4;  // Smaller groups are not kept (a triangle is its own plane).
+};
+
+struct PlanarGroups {
+  std::vector<int> group_of_triangle;      // -1: in no group.
+  std::vector<std::vector<int>> vertices;  // Per group, its tessellation vertices (sorted).
+  int grouped_triangles = 0;
+};
+
+// `consistency`: the triangles' planes (only triangles drawn with their own plane are grouped).
+PlanarGroups FindPlanarGroups(const ViewTessellation& tess,
+                              const std::vector<ConsistencyPartner>& partners,
+                              const TriangleConsistency& consistency,
+                              const PlanarGroupOptions& options = {});
+
+// Least-squares homography dst ~ H src (normalized DLT), and the largest residual |H src - dst|
+// (px); nullopt for fewer than four points or a degenerate set.
+struct FittedHomography {
+  Eigen::Matrix3d dst_from_src = Eigen::Matrix3d::Identity();
+  double max_residual_px = 0.0;
+};
+std::optional<FittedHomography> FitHomography(const std::vector<Eigen::Vector2d>& src,
+                                              const std::vector<Eigen::Vector2d>& dst);
+
+}  // namespace sv::mesh
