@@ -135,9 +135,6 @@ TriangleConsistency ScoreTriangleConsistency(const ViewTessellation& tess, const
         }
       }
   };
-  const auto all_placeable = [&](const std::array<int, 3>& v) {
-    return placeable[size_t(v[0])] && placeable[size_t(v[1])] && placeable[size_t(v[2])];
-  };
   std::vector<std::array<int, 3>> candidates;
   for (size_t t = 0; t < num_tri; ++t) {
     const auto& tri = tess.triangles[t];

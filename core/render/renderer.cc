@@ -58,6 +58,9 @@ void main() {
 const char* kDrawFragment = R"(
 uniform sampler2D source;
 uniform bool weight_by_sampling;
+// kBlend: out 0 = (w * rgb, w) with w = the fragment's quality (added up over the sources by
+// additive blending), out 1 = coverage.
+uniform bool accumulate;
 // Depth keys (kBestQuality with a plan that has depth): key = (depth_px + tolerance_px * (1 -
 // quality) - depth_lo) * depth_scale, in [0, 1], less is nearer.
 uniform bool depth_keys;
@@ -77,6 +80,11 @@ void main() {
   float density = abs(det) / (q.z * q.z * q.z);
   float q_fragment = weight_by_sampling ? quality * min(density, 1.0) : quality;
   quality_out = vec4(q_fragment);
+  if (accumulate) {
+    float w = max(q_fragment, 1e-6);
+    color = vec4(w * color.rgb, w);
+    quality_out = vec4(1.0);
+  }
   if (depth_keys) {
     float key = depth_px + tolerance_px * (1.0 - clamp(q_fragment / quality_ref, 0.0, 1.0));
     gl_FragDepth = clamp((key - depth_lo) * depth_scale, 0.0, 1.0);
@@ -94,35 +102,19 @@ void main() {
 }
 )";
 
-// kBlend: `num_layers` >= 2 layers averaged with weights coverage x quality, straight alpha out.
-// Layers hold premultiplied colour (the MSAA resolve averages covered samples with cleared, zero
-// ones) and premultiplied quality. Generated per layer count so every loop has constant bounds:
-// the GLSL compiler unrolls them and keeps the arrays in registers (dynamic indexing made
-// llvmpipe spill them to memory and cost more than the fill). Non-positive qualities get a tiny
-// weight so that coverage alone still averages them; since c is premultiplied,
-// weight * straight colour = max(q, eps) * c.rgb.
-std::string BlendFragment(int num_layers) {
-  return "const int N = " + std::to_string(num_layers) + ";\n" + R"(
-uniform sampler2DArray layers;
-uniform sampler2DArray qualities;
+// kBlend: the accumulated (sum of w * rgb, sum of w) over the covering sources, resolved over
+// the samples, divided; alpha = the resolved coverage (straight alpha out).
+const char* kNormalizeFragment = R"(
+uniform sampler2D accum;
+uniform sampler2D cover;
 out vec4 color;
 void main() {
   ivec2 p = ivec2(gl_FragCoord.xy);
-  vec3 sum = vec3(0.0);
-  float weight_sum = 0.0;
-  float uncovered = 1.0;
-  for (int i = 0; i < N; ++i) {
-    vec4 c = texelFetch(layers, ivec3(p, i), 0);
-    float q = c.a > 0.0 ? texelFetch(qualities, ivec3(p, i), 0).r / c.a : 0.0;
-    float k = max(q, 1e-6);
-    sum += k * c.rgb;
-    weight_sum += k * c.a;
-    uncovered *= 1.0 - c.a;
-  }
-  color = weight_sum > 0.0 ? vec4(sum / weight_sum, 1.0 - uncovered) : vec4(0.0);
+  vec4 a = texelFetch(accum, p, 0);
+  float c = texelFetch(cover, p, 0).r;
+  color = a.a > 0.0 ? vec4(a.rgb / a.a, c) : vec4(0.0);
 }
 )";
-}
 
 const char* kCountVertex = R"(
 in vec2 ndc;
@@ -218,12 +210,9 @@ struct Renderer::Impl {
   GLint u_source = -1, u_weight_by_sampling = -1;
   GLint u_depth_keys = -1, u_depth_lo = -1, u_depth_scale = -1, u_tolerance_px = -1,
         u_quality_ref = -1;
-  struct Composite {
-    GlProgram program;
-    GLint u_layers = -1, u_qualities = -1;
-  };
-  std::map<int, Composite> composites;  // kBlend, by number of layers, built on first use.
-  const Composite& CompositeFor(int num_layers);
+  GLint u_accumulate = -1;
+  GlProgram normalize_program;
+  GLint u_accum = -1, u_cover = -1;
   GlVertexArray draw_vao, count_vao, empty_vao;
   GlBuffer vertices;
   GlSampler bilinear, trilinear, anisotropic, nearest;
@@ -235,8 +224,11 @@ struct Renderer::Impl {
   int width = 0, height = 0, samples = 0;
   GlFramebuffer ms_fbo;
   GlRenderbuffer ms_color, ms_quality, ms_depth_stencil;
-  GlTexture layer_color, layer_quality;
-  int layer_capacity = 0;
+  // kBlend: multisample accumulation (RGBA16F sums, R8 coverage; the stencil is ms_depth_stencil)
+  // and their single-sample resolves.
+  GlFramebuffer accum_fbo, accum_resolve_fbo;
+  GlRenderbuffer ms_accum, ms_cover;
+  GlTexture accum_tex, cover_tex;
   GlFramebuffer resolve_fbo;
   GlFramebuffer out_fbo;
   GlRenderbuffer out_color;
@@ -253,25 +245,13 @@ struct Renderer::Impl {
   float depth_lo = 0.0f, depth_hi = 0.0f;
   float quality_max = 0.0f;
 
-  void EnsureTargets(int w, int h, int s, bool need_quality, bool need_stencil, int layers);
+  void EnsureTargets(int w, int h, int s, bool need_stencil, bool need_accum);
   void EnsureCountTarget(int w, int h);
   // Builds the vertex buffer for `plan`; returns one range per source.
   // With `reverse`, each source's triangles are emitted last first.
   std::vector<SourceRange> BuildVertices(const RenderPlan& plan, const SceneTextures* textures,
                                          bool reverse, RenderStats* stats);
 };
-
-const Renderer::Impl::Composite& Renderer::Impl::CompositeFor(int num_layers) {
-  auto it = composites.find(num_layers);
-  if (it != composites.end()) return it->second;
-  Composite c;
-  c.program =
-      BuildProgram("blend", kFullScreenVertex, BlendFragment(num_layers), {}, {{"color", 0}});
-  const GlApi& gl = CurrentGl();
-  c.u_layers = gl.GetUniformLocation(c.program.id(), "layers");
-  c.u_qualities = gl.GetUniformLocation(c.program.id(), "qualities");
-  return composites.emplace(num_layers, std::move(c)).first->second;
-}
 
 namespace {
 
@@ -283,32 +263,28 @@ void AllocRenderbuffer(GlRenderbuffer* rb, GLenum format, int samples, int w, in
   gl.BindRenderbuffer(GL_RENDERBUFFER, 0);
 }
 
-void AllocLayerArray(GlTexture* texture, GLenum internal_format, GLenum format, GLenum type, int w,
-                     int h, int layers) {
+void AllocTexture2D(GlTexture* texture, GLenum internal_format, GLenum format, GLenum type, int w,
+                    int h) {
   const GlApi& gl = CurrentGl();
   *texture = GlTexture::Create();
-  gl.BindTexture(GL_TEXTURE_2D_ARRAY, texture->id());
-  gl.TexImage3D(GL_TEXTURE_2D_ARRAY, 0, static_cast<GLint>(internal_format), w, h, layers, 0,
-                format, type, nullptr);
+  gl.BindTexture(GL_TEXTURE_2D, texture->id());
+  gl.TexImage2D(GL_TEXTURE_2D, 0, static_cast<GLint>(internal_format), w, h, 0, format, type,
+                nullptr);
   // Read with texelFetch only, but a texture must be complete to be read at all.
-  gl.TexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-  gl.TexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-  gl.TexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAX_LEVEL, 0);
-  gl.BindTexture(GL_TEXTURE_2D_ARRAY, 0);
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+  gl.BindTexture(GL_TEXTURE_2D, 0);
 }
 
 }  // namespace
 
-void Renderer::Impl::EnsureTargets(int w, int h, int s, bool need_quality, bool need_stencil,
-                                   int layers) {
+void Renderer::Impl::EnsureTargets(int w, int h, int s, bool need_stencil, bool need_accum) {
   const GlApi& gl = CurrentGl();
   if (w != width || h != height || s != samples) {
     width = w, height = h, samples = s;
-    ms_quality.reset();
     ms_depth_stencil.reset();
-    layer_color.reset();
-    layer_quality.reset();
-    layer_capacity = 0;
+    ms_accum.reset();
     AllocRenderbuffer(&ms_color, GL_RGBA8, s, w, h);
     ms_fbo = GlFramebuffer::Create();
     gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, ms_fbo.id());
@@ -320,27 +296,35 @@ void Renderer::Impl::EnsureTargets(int w, int h, int s, bool need_quality, bool 
     gl.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
                                out_color.id());
     CheckFramebufferComplete("output framebuffer");
-    resolve_fbo = GlFramebuffer::Create();
   }
-  gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, ms_fbo.id());
-  if (need_quality && !ms_quality) {
-    AllocRenderbuffer(&ms_quality, GL_R32F, s, w, h);
-    gl.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_RENDERBUFFER,
-                               ms_quality.id());
-  }
-  if (need_stencil && !ms_depth_stencil) {
+  if ((need_stencil || need_accum) && !ms_depth_stencil) {
     AllocRenderbuffer(&ms_depth_stencil, GL_DEPTH24_STENCIL8, s, w, h);
+    gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, ms_fbo.id());
     gl.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
                                ms_depth_stencil.id());
+    CheckFramebufferComplete("multisample framebuffer");
   }
-  CheckFramebufferComplete("multisample framebuffer");
-  if (layers > 0 && (layers > layer_capacity || (need_quality && !layer_quality))) {
-    const int capacity = std::max(layers, layer_capacity);
-    AllocLayerArray(&layer_color, GL_RGBA8, GL_RGBA, GL_UNSIGNED_BYTE, w, h, capacity);
-    if (need_quality || layer_quality) {
-      AllocLayerArray(&layer_quality, GL_R32F, GL_RED, GL_FLOAT, w, h, capacity);
-    }
-    layer_capacity = capacity;
+  if (need_accum && !ms_accum) {
+    AllocRenderbuffer(&ms_accum, GL_RGBA16F, s, w, h);
+    AllocRenderbuffer(&ms_cover, GL_R8, s, w, h);
+    accum_fbo = GlFramebuffer::Create();
+    gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, accum_fbo.id());
+    gl.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                               ms_accum.id());
+    gl.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_RENDERBUFFER,
+                               ms_cover.id());
+    gl.FramebufferRenderbuffer(GL_DRAW_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
+                               ms_depth_stencil.id());
+    CheckFramebufferComplete("accumulation framebuffer");
+    AllocTexture2D(&accum_tex, GL_RGBA16F, GL_RGBA, GL_FLOAT, w, h);
+    AllocTexture2D(&cover_tex, GL_R8, GL_RED, GL_UNSIGNED_BYTE, w, h);
+    accum_resolve_fbo = GlFramebuffer::Create();
+    gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, accum_resolve_fbo.id());
+    gl.FramebufferTexture2D(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D,
+                            accum_tex.id(), 0);
+    gl.FramebufferTexture2D(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D,
+                            cover_tex.id(), 0);
+    CheckFramebufferComplete("accumulation resolve framebuffer");
   }
   CheckGlError("allocating render targets");
 }
@@ -463,6 +447,11 @@ Renderer::Renderer(GlContext& context) : context_(context), impl_(std::make_uniq
                                 {{"color", 0}, {"quality_out", 1}});
   m.u_source = gl.GetUniformLocation(m.draw_program.id(), "source");
   m.u_weight_by_sampling = gl.GetUniformLocation(m.draw_program.id(), "weight_by_sampling");
+  m.u_accumulate = gl.GetUniformLocation(m.draw_program.id(), "accumulate");
+  m.normalize_program = BuildProgram("blend normalization", kFullScreenVertex, kNormalizeFragment,
+                                     {}, {{"color", 0}});
+  m.u_accum = gl.GetUniformLocation(m.normalize_program.id(), "accum");
+  m.u_cover = gl.GetUniformLocation(m.normalize_program.id(), "cover");
   m.u_depth_keys = gl.GetUniformLocation(m.draw_program.id(), "depth_keys");
   m.u_depth_lo = gl.GetUniformLocation(m.draw_program.id(), "depth_lo");
   m.u_depth_scale = gl.GetUniformLocation(m.draw_program.id(), "depth_scale");
@@ -540,14 +529,10 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
                      "size");
   }
   const int num_sources = static_cast<int>(plan.sources.size());
-  // Only kBlend needs every source in a layer of its own; the others draw all sources into one
-  // multisample buffer, deciding per sample with the stencil (and depth) test.
-  const bool layered = options.composition == Composition::kBlend && num_sources > 1;
-  if (layered && num_sources > kMaxLayeredSources) {
-    throw InputError("composition 'blend' combines at most " + std::to_string(kMaxLayeredSources) +
-                         " sources; the plan has " + std::to_string(num_sources),
-                     "sources");
-  }
+  // Every composition draws all sources into one multisample buffer, deciding per sample with the
+  // stencil (each source's topmost triangle) and the depth test (kBestQuality) or adding up
+  // weighted colours (kBlend).
+  const bool accumulate = options.composition == Composition::kBlend && num_sources > 1;
   if (num_sources > kMaxSources) {
     throw InputError("at most " + std::to_string(kMaxSources) + " sources; the plan has " +
                          std::to_string(num_sources),
@@ -571,16 +556,16 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
   }
 
   Clock::time_point t0 = Clock::now();
-  // kBestQuality keeps a source's topmost triangle by letting only the first triangle of the
-  // source touch a sample, so it draws each source's triangles in reverse painter's order.
-  const bool reverse = options.composition == Composition::kBestQuality && num_sources > 1;
+  // kBestQuality and kBlend keep a source's topmost triangle by letting only the first triangle of
+  // the source touch a sample, so they draw each source's triangles in reverse painter's order.
+  const bool reverse =
+      (options.composition == Composition::kBestQuality || accumulate) && num_sources > 1;
   const std::vector<SourceRange> ranges = m.BuildVertices(plan, &textures, reverse, &result.stats);
   result.timing.vertices_ms = MsSince(t0);
 
   t0 = Clock::now();
-  const bool depth_stencil = !layered && num_sources > 1;
-  m.EnsureTargets(plan.width, plan.height, samples, layered, depth_stencil,
-                  layered ? num_sources : 0);
+  const bool depth_stencil = num_sources > 1;
+  m.EnsureTargets(plan.width, plan.height, samples, depth_stencil, accumulate);
   gl.Viewport(0, 0, plan.width, plan.height);
   gl.Disable(GL_BLEND);
   gl.Disable(GL_DEPTH_TEST);
@@ -592,6 +577,7 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
   gl.UseProgram(m.draw_program.id());
   gl.Uniform1i(m.u_source, 0);
   gl.Uniform1i(m.u_weight_by_sampling, options.weight_by_sampling ? 1 : 0);
+  gl.Uniform1i(m.u_accumulate, accumulate ? 1 : 0);
   // Depth keys: nearest surface first, the better-sampled source within the tolerance.
   const bool depth_keys =
       options.composition == Composition::kBestQuality && options.depth_test && m.has_depth;
@@ -633,41 +619,48 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
   };
   auto begin_pass = [&] {
     gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, m.ms_fbo.id());
-    gl.DrawBuffers(layered ? 2 : 1, layered ? both : color_only);
+    gl.DrawBuffers(1, color_only);
     gl.ClearBufferfv(GL_COLOR, 0, zero);
-    if (layered) gl.ClearBufferfv(GL_COLOR, 1, zero);
     if (depth_stencil) gl.ClearBufferfi(GL_DEPTH_STENCIL, 0, 1.0f, 0);
   };
 
-  if (layered) {
-    // kBlend: each source alone in its layer (colour and quality), averaged by the composite.
+  if (accumulate) {
+    // kBlend: each source's topmost triangle per sample adds (w rgb, w) and its coverage; the
+    // resolve averages sums and coverage over the samples, the normalization divides.
+    gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, m.accum_fbo.id());
+    gl.DrawBuffers(2, both);
+    gl.ClearBufferfv(GL_COLOR, 0, zero);
+    gl.ClearBufferfv(GL_COLOR, 1, zero);
+    gl.ClearBufferfi(GL_DEPTH_STENCIL, 0, 1.0f, 0);
+    gl.Enable(GL_STENCIL_TEST);
+    gl.StencilMask(0xff);
+    gl.StencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+    gl.Enable(GL_BLEND);
+    gl.BlendFunc(GL_ONE, GL_ONE);
     for (int i = 0; i < num_sources; ++i) {
-      begin_pass();
-      draw_source(ranges[i]);
-      gl.BindFramebuffer(GL_READ_FRAMEBUFFER, m.ms_fbo.id());
-      gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, m.resolve_fbo.id());
-      gl.FramebufferTextureLayer(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, m.layer_color.id(), 0,
-                                 i);
-      gl.FramebufferTextureLayer(GL_DRAW_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, m.layer_quality.id(), 0,
-                                 i);
-      gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
-      gl.DrawBuffers(2, color_only);
-      blit();
-      gl.ReadBuffer(GL_COLOR_ATTACHMENT1);
-      gl.DrawBuffers(2, quality_only);
-      blit();
+      gl.StencilFunc(GL_NOTEQUAL, i + 1, 0xff);
+      draw_source(ranges[size_t(i)]);
     }
+    gl.Disable(GL_BLEND);
+    gl.Disable(GL_STENCIL_TEST);
+    gl.BindFramebuffer(GL_READ_FRAMEBUFFER, m.accum_fbo.id());
+    gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, m.accum_resolve_fbo.id());
+    gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
+    gl.DrawBuffers(2, color_only);
+    blit();
+    gl.ReadBuffer(GL_COLOR_ATTACHMENT1);
+    gl.DrawBuffers(2, quality_only);
+    blit();
     gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, m.out_fbo.id());
     gl.DrawBuffers(1, color_only);
-    const Impl::Composite& composite = m.CompositeFor(num_sources);
-    gl.UseProgram(composite.program.id());
-    gl.Uniform1i(composite.u_layers, 1);
-    gl.Uniform1i(composite.u_qualities, 2);
+    gl.UseProgram(m.normalize_program.id());
+    gl.Uniform1i(m.u_accum, 1);
+    gl.Uniform1i(m.u_cover, 2);
     gl.ActiveTexture(GL_TEXTURE1);
-    gl.BindTexture(GL_TEXTURE_2D_ARRAY, m.layer_color.id());
+    gl.BindTexture(GL_TEXTURE_2D, m.accum_tex.id());
     gl.BindSampler(1, 0);
     gl.ActiveTexture(GL_TEXTURE2);
-    gl.BindTexture(GL_TEXTURE_2D_ARRAY, m.layer_quality.id());
+    gl.BindTexture(GL_TEXTURE_2D, m.cover_tex.id());
     gl.BindSampler(2, 0);
     gl.BindVertexArray(m.empty_vao.id());
     gl.DrawArrays(GL_TRIANGLES, 0, 3);
@@ -748,8 +741,8 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
   gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
   gl.PixelStorei(GL_PACK_ALIGNMENT, 4);
   gl.ReadPixels(0, 0, plan.width, plan.height, GL_RGBA, GL_UNSIGNED_BYTE, result.bgra.data);
-  if (!layered) UnpremultiplyEdges(result.bgra);
-  if (options.read_depth && depth_stencil && !layered) {
+  if (!accumulate) UnpremultiplyEdges(result.bgra);  // kBlend's normalization is straight.
+  if (options.read_depth && depth_stencil && !accumulate) {
     result.depth.create(plan.height, plan.width, CV_32F);
     gl.BindFramebuffer(GL_READ_FRAMEBUFFER, m.depth_fbo.id());
     gl.ReadPixels(0, 0, plan.width, plan.height, GL_DEPTH_COMPONENT, GL_FLOAT, result.depth.data);
@@ -761,9 +754,9 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
   gl.BindTexture(GL_TEXTURE_2D, 0);
   gl.BindSampler(0, 0);
   gl.ActiveTexture(GL_TEXTURE1);
-  gl.BindTexture(GL_TEXTURE_2D_ARRAY, 0);
+  gl.BindTexture(GL_TEXTURE_2D, 0);
   gl.ActiveTexture(GL_TEXTURE2);
-  gl.BindTexture(GL_TEXTURE_2D_ARRAY, 0);
+  gl.BindTexture(GL_TEXTURE_2D, 0);
   gl.ActiveTexture(GL_TEXTURE0);
   gl.BindVertexArray(0);
   gl.UseProgram(0);

@@ -16,7 +16,9 @@
 //    neighbours: 25.0 -> 26.2 dB; house-occluded, 4 views, 0.25 px, each view from the others:
 //    24.4 -> 24.9 dB, gross errors 3.0 -> 2.8%), against kBestQuality. Gating the average by
 //    colour agreement with the best layer, or sharpening the weights (quality^p), measured worse
-//    on the same scenes. Costs a layer pass per source plus a composition pass.
+//    on the same scenes. One pass: each source's topmost triangle per sample (the stencil, as for
+//    kBestQuality) adds (w rgb, w) and its coverage into float buffers by additive blending; the
+//    MSAA resolve averages them and a full-screen pass divides (w = the fragment's quality).
 //  * kBestQuality: per sample (MSAA), the source whose topmost triangle there has the highest
 //    quality wins; sources that do not cover the sample fill it (the gaps of Fig. 11 f, g), and
 //    antialiased seams mix the covering sources sample by sample. Quality = the plan's
@@ -71,9 +73,7 @@ const char* CompositionName(Composition composition);
 TextureFilter ParseTextureFilter(const std::string& text, const std::string& field = "filter");
 const char* TextureFilterName(TextureFilter filter);
 
-// kBlend keeps a layer per source, at most this many; the other compositions take up to
-// kMaxSources (8-bit stencil ids).
-inline constexpr int kMaxLayeredSources = 16;
+// Sources per plan (8-bit stencil ids).
 inline constexpr int kMaxSources = 255;
 
 struct RenderOptions {
@@ -131,7 +131,7 @@ class Renderer {
   Renderer& operator=(const Renderer&) = delete;
 
   // Throws sv::InputError for a plan this cannot draw (size 0 or above the GL limits, a source
-  // view without texture, more than kMaxSources sources or kMaxLayeredSources for kBlend),
+  // view without texture, more than kMaxSources sources),
   // std::logic_error when `textures` belong to another share group, GlError for driver failures.
   RenderResult Render(const RenderPlan& plan, const SceneTextures& textures,
                       const RenderOptions& options = {});

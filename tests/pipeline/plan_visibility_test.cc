@@ -116,6 +116,9 @@ Score RunCase(const Case& c) {
   out.render.msaa_samples = 1;
   out.render.filter = render::TextureFilter::kNearest;
   out.fill_holes = false;  // The plan's own visibility: holes stay holes (the fill is apart).
+  // Labels cannot be averaged: the per-sample choice between the sources' topmost triangles
+  // (the blend composition averages the same candidates' colours).
+  out.render.composition = render::Composition::kBestQuality;
   const RenderedNovelView img = RenderNovelView(renderer, *textures, plan, out);
 
   // Per used source: where its tessellation has triangles (the domain it can paint from).

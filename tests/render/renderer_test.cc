@@ -373,7 +373,9 @@ TEST_P(RendererTest, BestQualityFillsTheAntialiasedEdgeOfTheBestSource) {
   AddRect(&f.plan.sources[0], -0.5, -0.5, 20.0, 47.5, id, 2.0f);
   AddRect(&f.plan.sources[1], -0.5, -0.5, 63.5, 47.5, id, 1.0f);
   Renderer renderer(*context);
-  const cv::Mat out = renderer.Render(f.plan, *f.textures).bgra;
+  RenderOptions best;
+  best.composition = Composition::kBestQuality;
+  const cv::Mat out = renderer.Render(f.plan, *f.textures, best).bgra;
   EXPECT_EQ(Colour(out, 19, 20), kBlue);
   EXPECT_EQ(Colour(out, 21, 20), kGreen);
   const cv::Vec4b seam = Px(out, 20, 20);
@@ -455,6 +457,15 @@ TEST_P(RendererTest, PainterOrderWithinASourceBeatsQuality) {
   priority.composition = Composition::kSourcePriority;
   EXPECT_EQ(Px(renderer.Render(plan, *two, best).bgra, 10, 10), cv::Vec4b(0, 255, 0, 255));
   EXPECT_EQ(Px(renderer.Render(plan, *two, priority).bgra, 10, 10), cv::Vec4b(255, 0, 0, 255));
+  // kBlend averages source 0's topmost (blue, 0.1) with green (5), not the hidden red (10):
+  // (0.1 * blue + 5 * green) / 5.1.
+  RenderOptions blend;
+  blend.composition = Composition::kBlend;
+  const cv::Vec4b p = Px(renderer.Render(plan, *two, blend).bgra, 10, 10);
+  EXPECT_NEAR(p[0], 0.1 / 5.1 * 255, 1.5);
+  EXPECT_NEAR(p[1], 5.0 / 5.1 * 255, 1.5);
+  EXPECT_EQ(p[2], 0);
+  EXPECT_EQ(p[3], 255);
 }
 
 TEST_P(RendererTest, UncoveredPixelsAreTransparentAndEdgesAntialiased) {
@@ -498,6 +509,7 @@ TEST_P(RendererTest, SamplingDensityPrefersTheSourceWithMoreResolution) {
   AddFullFrame(&plan.sources[1], 64, 48, Eigen::Matrix3d::Identity());
   Renderer renderer(*context);
   RenderOptions options;
+  options.composition = Composition::kBestQuality;
   EXPECT_EQ(Colour(renderer.Render(plan, *textures, options).bgra, 30, 20), kGreen);
   options.weight_by_sampling = false;  // Tie: plan order decides.
   EXPECT_EQ(Colour(renderer.Render(plan, *textures, options).bgra, 30, 20), kBlue);
@@ -625,13 +637,11 @@ TEST_P(RendererTest, RefusesPlansItCannotDraw) {
   plan.sources.push_back({3, {}});
   AddFullFrame(&plan.sources[0], 10, 10, Eigen::Matrix3d::Identity());
   EXPECT_THROW(renderer.Render(plan, *textures), InputError) << "view 3 has no texture";
-  plan.sources.assign(kMaxLayeredSources + 1, plan.sources[0]);
+  plan.sources.assign(kMaxSources, plan.sources[0]);
   for (auto& s : plan.sources)
     s.view = 0;
-  RenderOptions blend;
-  blend.composition = Composition::kBlend;
-  EXPECT_THROW(renderer.Render(plan, *textures, blend), InputError) << "blend: a layer a source";
-  for (Composition c : {Composition::kBestQuality, Composition::kSourcePriority}) {
+  for (Composition c :
+       {Composition::kBlend, Composition::kBestQuality, Composition::kSourcePriority}) {
     RenderOptions options;
     options.composition = c;
     EXPECT_NO_THROW(renderer.Render(plan, *textures, options)) << CompositionName(c);
