@@ -43,6 +43,8 @@ struct EvalArgs {
   std::string filter = "auto";
   std::string composition = "blend";
   bool no_groups = false;
+  double replan_below = -1, replan_min = -1;
+  float blend_power = 1.0f;
 };
 
 void WriteBytes(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes) {
@@ -61,6 +63,7 @@ void RunEval(const EvalArgs& a) {
   if (a.msaa < 1 || a.msaa > 16)
     throw InputError("--msaa: " + std::to_string(a.msaa) + " is not in 1..16");
   o.output.render.msaa_samples = a.msaa;
+  o.output.render.blend_power = a.blend_power;
   o.novel.depth = a.depth;
   o.output.render.topmost_per_source = !a.all_triangles;
   if (a.depth_tolerance >= 0) o.novel.plan.depth_tolerance_px = a.depth_tolerance;
@@ -86,6 +89,8 @@ void RunEval(const EvalArgs& a) {
   const Scene scene = LoadScene(a.scene_dir);
   PrecomputeOptions precompute;
   precompute.planar_groups = !a.no_groups;
+  if (a.replan_below >= 0) precompute.consistency.replan_below = a.replan_below;
+  if (a.replan_min >= 0) precompute.consistency.replan_min = a.replan_min;
   const ScenePrecomputation pre = PrecomputeScene(scene, precompute);
   std::shared_ptr<render::GlShareGroup> group;
   try {
@@ -184,6 +189,14 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_flag("--no-groups", args->no_groups,
                 "fill every triangle by its own map, not one homography per planar group "
                 "(comparisons)");
+  cmd->add_option("--replan-below", args->replan_below,
+                  "plane selection: own consistency below which other planes are tried "
+                  "(comparisons)");
+  cmd->add_option("--replan-min", args->replan_min,
+                  "plane selection: consistency another plane needs to be taken (comparisons)");
+  cmd->add_option("--blend-power", args->blend_power,
+                  "blend: weights are quality^power (1 = proportional; comparisons)")
+      ->capture_default_str();
   cmd->add_option("--composition", args->composition,
                   "how sources combine: blend (default), best, priority (comparisons)")
       ->capture_default_str();

@@ -61,6 +61,7 @@ uniform bool weight_by_sampling;
 // kBlend: out 0 = (w * rgb, w) with w = the fragment's quality (added up over the sources by
 // additive blending), out 1 = coverage.
 uniform bool accumulate;
+uniform float blend_power;
 // Depth keys (kBestQuality with a plan that has depth): key = (depth_px + tolerance_px * (1 -
 // quality) - depth_lo) * depth_scale, in [0, 1], less is nearer.
 uniform bool depth_keys;
@@ -81,7 +82,7 @@ void main() {
   float q_fragment = weight_by_sampling ? quality * min(density, 1.0) : quality;
   quality_out = vec4(q_fragment);
   if (accumulate) {
-    float w = max(q_fragment, 1e-6);
+    float w = max(pow(max(q_fragment, 0.0) / quality_ref, blend_power), 1e-6);
     color = vec4(w * color.rgb, w);
     quality_out = vec4(1.0);
   }
@@ -211,6 +212,7 @@ struct Renderer::Impl {
   GLint u_depth_keys = -1, u_depth_lo = -1, u_depth_scale = -1, u_tolerance_px = -1,
         u_quality_ref = -1;
   GLint u_accumulate = -1;
+  GLint u_blend_power = -1;
   GlProgram normalize_program;
   GLint u_accum = -1, u_cover = -1;
   GlVertexArray draw_vao, count_vao, empty_vao;
@@ -448,6 +450,7 @@ Renderer::Renderer(GlContext& context) : context_(context), impl_(std::make_uniq
   m.u_source = gl.GetUniformLocation(m.draw_program.id(), "source");
   m.u_weight_by_sampling = gl.GetUniformLocation(m.draw_program.id(), "weight_by_sampling");
   m.u_accumulate = gl.GetUniformLocation(m.draw_program.id(), "accumulate");
+  m.u_blend_power = gl.GetUniformLocation(m.draw_program.id(), "blend_power");
   m.normalize_program = BuildProgram("blend normalization", kFullScreenVertex, kNormalizeFragment,
                                      {}, {{"color", 0}});
   m.u_accum = gl.GetUniformLocation(m.normalize_program.id(), "accum");
@@ -578,6 +581,7 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
   gl.Uniform1i(m.u_source, 0);
   gl.Uniform1i(m.u_weight_by_sampling, options.weight_by_sampling ? 1 : 0);
   gl.Uniform1i(m.u_accumulate, accumulate ? 1 : 0);
+  gl.Uniform1f(m.u_blend_power, std::max(0.0f, options.blend_power));
   // Depth keys: nearest surface first, the better-sampled source within the tolerance.
   const bool depth_keys =
       options.composition == Composition::kBestQuality && options.depth_test && m.has_depth;

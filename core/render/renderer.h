@@ -84,6 +84,9 @@ struct RenderOptions {
   TextureFilter filter = TextureFilter::kAuto;
   float max_anisotropy = 16.0f;
   bool weight_by_sampling = true;  // See kBestQuality above.
+  // kBlend: each fragment weighs (quality / the plan's best quality)^blend_power; 1 = in
+  // proportion to quality, larger values approach kBestQuality.
+  float blend_power = 1.0f;
   // kBestQuality with a plan that has depth keys (PlanTriangle::depth_px): the sample goes to the
   // nearest surface, and among surfaces within the plan's depth tolerance to the best quality.
   bool depth_test = true;
