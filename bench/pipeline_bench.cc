@@ -131,8 +131,8 @@ int main(int argc, char** argv) {
 
     std::printf(
         "| scene | size | sources drawn | triangles drawn | transfer | plan | draw | readback | "
-        "PNG encode | JPEG encode | total (JPEG) p50 / p90 |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+        "hole fill | PNG encode | JPEG encode | total (JPEG) p50 / p90 |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     std::vector<std::string> memory_lines;
     for (const BenchScene& b : scenes) {
       const auto t0 = Clock::now();
@@ -183,10 +183,11 @@ int main(int argc, char** argv) {
             drawn = plan.plan.counts.drawn;
           }
           std::printf(
-              "| %s | %dx%d | %zu | %d | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.1f / %.1f |\n",
+              "| %s | %dx%d | %zu | %d | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.1f / "
+              "%.1f |\n",
               b.name.c_str(), w, h, n, drawn, Median(st["transfer"]), Median(st["plan"]),
-              Median(st["draw"]), Median(st["readback"]), Median(st["png"]), Median(st["encode"]),
-              Median(total), P90(total));
+              Median(st["draw"]), Median(st["readback"]), Median(st["fill"]), Median(st["png"]),
+              Median(st["encode"]), Median(total), P90(total));
           std::fflush(stdout);
         }
       }

@@ -5,3 +5,4 @@ sv_add_test(render_renderer_test SOURCES renderer_test.cc DEPS sv_render opencv_
 sv_add_test(render_threads_test SOURCES threads_test.cc DEPS sv_render)
 sv_add_test(render_convention_test SOURCES gl_convention_test.cc DEPS sv_render)
 sv_add_test(render_overlay_test SOURCES overlay_test.cc DEPS sv_render opencv_imgproc)
+sv_add_test(render_hole_fill_test SOURCES hole_fill_test.cc DEPS sv_render)
