@@ -67,7 +67,12 @@ RenderedNovelView RenderNovelView(render::Renderer& renderer, const render::Scen
                                   const NovelViewOutputOptions& options) {
   RenderedNovelView out;
   render::RenderOptions ro = options.render;
-  ro.read_depth = ro.read_depth || options.fill_holes;
+  // The fill prefers the farther side of a hole only by real depth keys; without them the
+  // depth buffer holds quality ranks, not worth its readback (1-3 ms at 768x576 on llvmpipe).
+  bool has_depth = false;
+  for (const SourcePlan& src : plan.plan.sources)
+    for (const PlanTriangle& t : src.triangles) has_depth = has_depth || t.has_depth;
+  ro.read_depth = ro.read_depth || (options.fill_holes && has_depth);
   render::RenderResult r = renderer.Render(plan.plan, textures, ro);
   out.stats = r.stats;
   out.timing_ms.push_back({"draw", r.timing.vertices_ms + r.timing.draw_ms});
