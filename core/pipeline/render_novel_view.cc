@@ -71,7 +71,8 @@ RenderedNovelView RenderNovelView(render::Renderer& renderer, const render::Scen
   // depth buffer holds quality ranks, not worth its readback (1-3 ms at 768x576 on llvmpipe).
   bool has_depth = false;
   for (const SourcePlan& src : plan.plan.sources)
-    for (const PlanTriangle& t : src.triangles) has_depth = has_depth || t.has_depth;
+    for (const PlanTriangle& t : src.triangles)
+      has_depth = has_depth || t.has_depth;
   ro.read_depth = ro.read_depth || (options.fill_holes && has_depth);
   render::RenderResult r = renderer.Render(plan.plan, textures, ro);
   out.stats = r.stats;
