@@ -68,9 +68,17 @@ void CheckSceneDirTarget(const fs::path& out_arg, const SceneDirWriteOptions& op
 
 void WriteSceneDirAtomic(const Scene& scene, const std::vector<fs::path>& image_sources,
                          const fs::path& out_arg, const SceneDirWriteOptions& options) {
+  std::vector<SceneImageSource> images;
+  for (const fs::path& f : image_sources)
+    images.push_back({f, {}});
+  WriteSceneDirAtomic(scene, images, out_arg, options);
+}
+
+void WriteSceneDirAtomic(const Scene& scene, const std::vector<SceneImageSource>& image_sources,
+                         const fs::path& out_arg, const SceneDirWriteOptions& options) {
   if (image_sources.size() != scene.views.size())
     throw std::logic_error("WriteSceneDirAtomic: " + std::to_string(image_sources.size()) +
-                           " image files for " + std::to_string(scene.views.size()) + " views");
+                           " images for " + std::to_string(scene.views.size()) + " views");
   CheckSceneDirTarget(out_arg, options);
   const fs::path out = Normalize(out_arg);
   const fs::path parent = out.parent_path();
@@ -91,7 +99,9 @@ void WriteSceneDirAtomic(const Scene& scene, const std::vector<fs::path>& image_
                                "\" is not a path inside the scene directory");
       const fs::path dst = tmp / rel;
       fs::create_directories(dst.parent_path());
-      WriteFileAtomic(dst, ReadFile(image_sources[i]));  // Byte for byte, fsynced.
+      const SceneImageSource& src = image_sources[i];
+      // Byte for byte, fsynced.
+      WriteFileAtomic(dst, src.file.empty() ? src.bytes : ReadFile(src.file));
     }
     WriteFileAtomic(tmp / "scene.json", SceneToJson(scene).dump(1) + "\n");
     try {

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "core/scene/scene.h"
@@ -30,6 +31,15 @@ void CheckSceneDirTarget(const std::filesystem::path& out, const SceneDirWriteOp
 // renamed away, new one renamed in, old one removed). Creates missing parents of `out`.
 void WriteSceneDirAtomic(const Scene& scene,
                          const std::vector<std::filesystem::path>& image_sources,
+                         const std::filesystem::path& out, const SceneDirWriteOptions& options);
+
+// The image of one view: a file copied byte for byte, or (when `file` is empty) encoded bytes an
+// importer made (a photo turned upright from its EXIF orientation).
+struct SceneImageSource {
+  std::filesystem::path file;
+  std::string bytes;
+};
+void WriteSceneDirAtomic(const Scene& scene, const std::vector<SceneImageSource>& images,
                          const std::filesystem::path& out, const SceneDirWriteOptions& options);
 
 }  // namespace sv

@@ -290,6 +290,21 @@ bool ReadImageSize(const std::filesystem::path& path, int* width, int* height) {
   return SizeFromHeader(bytes, width, height);
 }
 
+bool ImageSizeFromBytes(const std::string& bytes, int* width, int* height) {
+  return SizeFromHeader(bytes, width, height);
+}
+
+bool JpegLooksComplete(const std::string& bytes) {
+  const auto* b = reinterpret_cast<const unsigned char*>(bytes.data());
+  size_t last_sos = std::string::npos;
+  for (size_t i = 0; i + 1 < bytes.size(); ++i)
+    if (b[i] == 0xFF && b[i + 1] == 0xDA) last_sos = i;
+  if (last_sos == std::string::npos) return false;
+  for (size_t i = last_sos + 2; i + 1 < bytes.size(); ++i)
+    if (b[i] == 0xFF && b[i + 1] == 0xD9) return true;
+  return false;
+}
+
 Scene ParseSceneJson(const json& doc, const std::string& source) {
   const Where w{source, ""};
   if (!doc.is_object()) w.Fail("expected a JSON object at the top level, got " + Describe(doc));

@@ -35,4 +35,12 @@ void WriteScene(const Scene& scene, const std::filesystem::path& dir);
 // format is not recognized.
 bool ReadImageSize(const std::filesystem::path& path, int* width, int* height);
 
+// The same from an image already in memory.
+bool ImageSizeFromBytes(const std::string& bytes, int* width, int* height);
+
+// A JPEG cut short still "decodes" (libjpeg warns and fills grey): true when an end-of-image
+// marker follows the last start-of-scan (entropy-coded data stuff every 0xFF with 0x00, so neither
+// marker occurs inside a scan). False for data that hold no scan at all.
+bool JpegLooksComplete(const std::string& bytes);
+
 }  // namespace sv

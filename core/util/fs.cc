@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -85,6 +86,36 @@ bool IsRelativeInside(const std::filesystem::path& child) {
     }
   }
   return depth > 0;
+}
+
+bool NaturalLess(const std::string& a, const std::string& b) {
+  size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    const bool da = std::isdigit(static_cast<unsigned char>(a[i]));
+    const bool db = std::isdigit(static_cast<unsigned char>(b[j]));
+    if (da && db) {
+      size_t ie = i, je = j;
+      while (ie < a.size() && std::isdigit(static_cast<unsigned char>(a[ie])))
+        ++ie;
+      while (je < b.size() && std::isdigit(static_cast<unsigned char>(b[je])))
+        ++je;
+      std::string_view ra(a.data() + i, ie - i), rb(b.data() + j, je - j);
+      while (ra.size() > 1 && ra[0] == '0')
+        ra.remove_prefix(1);
+      while (rb.size() > 1 && rb[0] == '0')
+        rb.remove_prefix(1);
+      if (ra.size() != rb.size()) return ra.size() < rb.size();
+      if (ra != rb) return ra < rb;
+      i = ie;
+      j = je;
+      continue;
+    }
+    if (a[i] != b[j]) return a[i] < b[j];
+    ++i;
+    ++j;
+  }
+  if (a.size() - i != b.size() - j) return a.size() - i < b.size() - j;
+  return a < b;  // Equal up to zero padding: fall back to plain order for a total order.
 }
 
 }  // namespace sv

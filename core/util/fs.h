@@ -21,4 +21,8 @@ void SyncDirectory(const std::filesystem::path& dir);
 // True when `child` (after lexical normalization) stays inside `root`: no "..", not absolute.
 bool IsRelativeInside(const std::filesystem::path& child);
 
+// File-name order with digit runs compared by value: "2" < "10", and plain order for zero-padded
+// names such as "001" < "002" (the order of the importers' views).
+bool NaturalLess(const std::string& a, const std::string& b);
+
 }  // namespace sv

@@ -33,38 +33,6 @@ bool EndsWith(std::string_view s, std::string_view suffix) {
   return s.size() >= suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
 }
 
-// File-name order with digit runs compared by value: "2" < "10", and plain order for zero-padded
-// names such as VGG's "001" < "002".
-bool NaturalLess(const std::string& a, const std::string& b) {
-  size_t i = 0, j = 0;
-  while (i < a.size() && j < b.size()) {
-    const bool da = std::isdigit(static_cast<unsigned char>(a[i]));
-    const bool db = std::isdigit(static_cast<unsigned char>(b[j]));
-    if (da && db) {
-      size_t ie = i, je = j;
-      while (ie < a.size() && std::isdigit(static_cast<unsigned char>(a[ie])))
-        ++ie;
-      while (je < b.size() && std::isdigit(static_cast<unsigned char>(b[je])))
-        ++je;
-      std::string_view ra(a.data() + i, ie - i), rb(b.data() + j, je - j);
-      while (ra.size() > 1 && ra[0] == '0')
-        ra.remove_prefix(1);
-      while (rb.size() > 1 && rb[0] == '0')
-        rb.remove_prefix(1);
-      if (ra.size() != rb.size()) return ra.size() < rb.size();
-      if (ra != rb) return ra < rb;
-      i = ie;
-      j = je;
-      continue;
-    }
-    if (a[i] != b[j]) return a[i] < b[j];
-    ++i;
-    ++j;
-  }
-  if (a.size() - i != b.size() - j) return a.size() - i < b.size() - j;
-  return a < b;  // Equal up to zero padding: fall back to plain order for a total order.
-}
-
 // The value of the last run of digits in `stem` ("house.012" -> "12"), or empty.
 std::string LastNumber(const std::string& stem) {
   size_t end = stem.size();
@@ -112,20 +80,6 @@ std::optional<fs::path> FindOne(const std::vector<fs::path>& files, std::string_
                      JoinNames(found) + "); expected one, with an optional dataset prefix");
   if (found.empty()) return std::nullopt;
   return found[0];
-}
-
-// A JPEG cut short still "decodes" (libjpeg warns and fills grey), so check that an end-of-image
-// marker follows the last start-of-scan. Entropy-coded data stuffs every 0xFF with 0x00, so
-// neither marker can occur inside a scan.
-bool JpegLooksComplete(const std::string& bytes) {
-  const auto* b = reinterpret_cast<const unsigned char*>(bytes.data());
-  size_t last_sos = std::string::npos;
-  for (size_t i = 0; i + 1 < bytes.size(); ++i)
-    if (b[i] == 0xFF && b[i + 1] == 0xDA) last_sos = i;
-  if (last_sos == std::string::npos) return false;
-  for (size_t i = last_sos + 2; i + 1 < bytes.size(); ++i)
-    if (b[i] == 0xFF && b[i + 1] == 0xD9) return true;
-  return false;
 }
 
 // Decodes `path` fully (as LoadScene will) and returns its size; throws InputError otherwise.
