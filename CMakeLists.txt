@@ -32,7 +32,7 @@ option(SPARSEVIEW_BUILD_BENCHMARKS "Build the benchmarks" ON)
 set(SPARSEVIEW_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Directory with real evaluation data (merton_college/); tests skip what is absent")
 
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -7,3 +7,9 @@ foreach(module IN ITEMS util scene synth vgg geometry transfer matching plan mes
     add_subdirectory(${module})
   endif()
 endforeach()
+# Importers of scenes from other sources (issue 15): COLMAP sparse models, plain photographs.
+foreach(module IN ITEMS colmap photos)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()

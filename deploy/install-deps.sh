@@ -10,6 +10,7 @@ set -euo pipefail
 runtime_packages=(
   ca-certificates
   libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-calib3d406
+  libopencv-features2d406 libopencv-flann406  # SIFT for import photos / seeds --photo (issue 15)
   libgmp10 libmpfr6
   libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libosmesa6 libglvnd0
   libpng16-16 libturbojpeg0
