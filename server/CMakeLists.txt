@@ -6,6 +6,7 @@ add_subdirectory(http)  # sv_http: the HTTP service behind `sparseview serve`.
 sv_add_library(sv_server
   SOURCES ${SV_SERVER_SOURCES}
   DEPS sv_scene sv_synth sv_vgg sv_transfer sv_matching sv_pipeline sv_eval sv_http CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(sv_server PUBLIC sv_photos sv_colmap)  # import photos / colmap, seeds --photo
 
 add_executable(sparseview main.cc)
 target_link_libraries(sparseview PRIVATE sv_server sv_warnings)

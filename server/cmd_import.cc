@@ -100,6 +100,8 @@ void AddImportCommand(CLI::App& app) {
                   "the view they render out of the matching)")
       ->delimiter(',');
   vgg->callback([args] { RunImportVgg(*args); });
+  AddImportPhotosCommand(*import);
+  AddImportColmapCommand(*import);
 }
 
 }  // namespace sv::cli

@@ -3,9 +3,16 @@
 // --sources): the points of view I that every source sees, a random --fraction of them (the
 // protocol of ../shared/data/README.md: half, or 5%), with "sources" set. Rendering it and
 // comparing with view I's real image is the quickest check of a scene.
+//
+// `sparseview seeds SCENE_DIR --photo IMAGE [--sources 0,2] --out FILE`: the seeds that render the
+// viewpoint of a real photo that is not in the scene (core/photos/photo_seeds.h): its features
+// matched to the sources, verified by the epipolar geometry; refused when it does not show the
+// scene.
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "core/photos/photo_io.h"
+#include "core/photos/photo_seeds.h"
 #include "core/scene/scene_io.h"
 #include "core/transfer/seeds.h"
 #include "core/util/error.h"
@@ -18,6 +25,7 @@ namespace {
 struct SeedsArgs {
   std::string scene_dir;
   int view = -1;
+  std::string photo;
   std::vector<int> sources;
   double fraction = 1.0;
   std::uint64_t seed = 1;
@@ -25,6 +33,32 @@ struct SeedsArgs {
 };
 
 void RunSeeds(const SeedsArgs& a) {
+  if ((a.view >= 0) == !a.photo.empty())
+    throw InputError(
+        "give exactly one of --view (a view of the scene) and --photo (a photo that "
+        "is not in it)",
+        a.photo.empty() ? "view" : "photo");
+  if (!a.photo.empty()) {
+    const photos::Photo photo = photos::LoadPhoto(a.photo);
+    const Scene scene = LoadScene(a.scene_dir);
+    const photos::PhotoSeeds seeds = photos::SeedsFromPhoto(scene, photo.bgr, a.sources);
+    WriteFileAtomic(a.out, seeds.document.dump(1) + "\n");
+    const photos::PhotoSeedsReport& r = seeds.report;
+    for (const photos::SourceMatchReport& s : r.sources)
+      std::printf(
+          "  view %d: %d SIFT matches, %d consistent with F (RMS %.2f px)%s%s\n", s.view, s.matches,
+          s.inliers, s.rms_px,
+          s.verified ? (", " + std::to_string(s.corner_matches) + " points matched").c_str() : "",
+          s.note.empty() ? "" : (" [" + s.note + "]").c_str());
+    std::printf(
+        "seeds: photo %s (%dx%d) from views %s: %d seeds written to %s (%d points matched; "
+        "refused: "
+        "%d where sources disagree, %d off an epipolar line, %d seen by one source only) in "
+        "%.0f ms\n",
+        a.photo.c_str(), r.width, r.height, seeds.document["sources"].dump().c_str(), r.seeds,
+        a.out.c_str(), r.candidates, r.disagree, r.off_epipolar, r.single_source, r.ms);
+    return;
+  }
   LoadSceneOptions lo;
   lo.decode_images = false;
   const Scene scene = LoadScene(a.scene_dir, lo);
@@ -39,15 +73,21 @@ void RunSeeds(const SeedsArgs& a) {
 void AddSeedsCommand(CLI::App& app) {
   auto args = std::make_shared<SeedsArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "seeds", "write the seeds document that renders a source view from the other views");
+      "seeds",
+      "write the seeds document that renders a source view from the other views (--view), or the "
+      "viewpoint of a real photo that is not in the scene (--photo)");
   cmd->add_option("scene_dir", args->scene_dir, "scene directory (scene.json)")->required();
-  cmd->add_option("--view", args->view, "the view to make novel")->required();
+  cmd->add_option("--view", args->view, "the view to make novel");
+  cmd->add_option("--photo", args->photo,
+                  "a photo of the scene (jpg, png, pgm) whose viewpoint to render: its features "
+                  "are matched to the sources and verified by the epipolar geometry");
   cmd->add_option("--sources", args->sources, "source views (default: every other view)")
       ->delimiter(',');
   cmd->add_option("--fraction", args->fraction,
-                  "share of the points seen by every source to use as seeds")
+                  "share of the points seen by every source to use as seeds (--view)")
       ->capture_default_str();
-  cmd->add_option("--seed", args->seed, "random seed of the selection")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "random seed of the selection (--view)")
+      ->capture_default_str();
   cmd->add_option("--out", args->out, "seeds document to write")->required();
   cmd->callback([args] { RunSeeds(*args); });
 }

@@ -15,6 +15,9 @@ void AddRenderCommand(CLI::App& app);
 void AddSeedsCommand(CLI::App& app);
 void AddEvalCommand(CLI::App& app);
 void AddServeCommand(CLI::App& app);
+// Subcommands of `sparseview import` (registered by AddImportCommand).
+void AddImportPhotosCommand(CLI::App& import);
+void AddImportColmapCommand(CLI::App& import);
 
 // --size "WIDTHxHEIGHT" (digits only) -> width, height; InputError naming --size otherwise. The
 // caller checks the range it accepts.
