@@ -45,6 +45,8 @@ components:
       $ref: transfer_report.schema.json
     Health:
       $ref: health.schema.json
+    Job:
+      $ref: job.schema.json
   responses:
     Error:
       description: An error; `code` says which (error.schema.json lists the codes).
@@ -194,6 +196,16 @@ paths:
             application/json:
               schema:
                 $ref: "#/components/schemas/SceneSummary"
+        '202':
+          description: The archive holds plain photos (jpg/png/pgm, 2 to 20, no scene.json) - an import job was started (core/photos); poll the job at Location (GET /v1/jobs/{id}); the scene is listed when the job has succeeded.
+          headers:
+            Location:
+              schema:
+                type: string
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Job"
         '400':
           $ref: "#/components/responses/Error"
         '401':
@@ -269,6 +281,74 @@ paths:
             application/json:
               schema:
                 $ref: "#/components/schemas/Seeds"
+        '400':
+          $ref: "#/components/responses/Error"
+        '404':
+          $ref: "#/components/responses/Error"
+  /v1/scenes/{name}/seeds:
+    parameters:
+      - $ref: "#/components/parameters/name"
+      - name: sources
+        in: query
+        required: false
+        description: Comma-separated view indices to match the photo against (default all).
+        schema:
+          type: string
+    post:
+      operationId: postSeeds
+      summary: The seeds document that renders the viewpoint of a photo of the scene that is not in it (its features matched to the sources, verified by the epipolar geometry); refused (422) when the photo does not show the scene.
+      requestBody:
+        required: true
+        content:
+          image/jpeg:
+            schema:
+              type: string
+              format: binary
+          image/png:
+            schema:
+              type: string
+              format: binary
+      responses:
+        '200':
+          description: The seeds document (body of POST .../transfer and .../render).
+          headers:
+            Server-Timing:
+              schema:
+                type: string
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Seeds"
+        '400':
+          $ref: "#/components/responses/Error"
+        '404':
+          $ref: "#/components/responses/Error"
+        '413':
+          $ref: "#/components/responses/Error"
+        '415':
+          $ref: "#/components/responses/Error"
+        '422':
+          $ref: "#/components/responses/Error"
+        '503':
+          $ref: "#/components/responses/Overloaded"
+  /v1/jobs/{id}:
+    parameters:
+      - name: id
+        in: path
+        required: true
+        description: The job id, as in the Location header of the 202 that started it.
+        schema:
+          type: string
+    get:
+      operationId: getJob
+      summary: A background job (photo import) - state, stage, progress fraction, and the result or the error. A job running when the server stopped is failed, never resumed.
+      responses:
+        '200':
+          description: The job.
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/Job"
         '400':
           $ref: "#/components/responses/Error"
         '404':

@@ -14,3 +14,5 @@ foreach(module IN ITEMS util scene synth vgg geometry transfer matching plan mes
     add_subdirectory(${module})
   endif()
 endforeach()
+add_subdirectory(photos)  # Issue 15: scenes from photos alone.
+add_subdirectory(colmap)  # Issue 15: COLMAP models.

@@ -299,13 +299,25 @@ void SceneStore::EvictLocked(const SceneVersion* keep) {
 }
 
 SceneStore::PutResult SceneStore::Put(const std::string& name, std::istream& tar) {
-  const fs::path staging = NewTempPath("put");
-  fs::create_directories(staging);
+  TarStats stats;
+  const fs::path staging = Extract(tar, &stats);
   try {
-    TarStats stats = ExtractTar(tar, staging, options_.tar);
     PutResult r = Commit(name, staging);
     r.tar = stats;
     return r;
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(staging, ec);
+    throw;
+  }
+}
+
+fs::path SceneStore::Extract(std::istream& tar, TarStats* stats) {
+  const fs::path staging = NewTempPath("put");
+  fs::create_directories(staging);
+  try {
+    *stats = ExtractTar(tar, staging, options_.tar);
+    return staging;
   } catch (...) {
     std::error_code ec;
     fs::remove_all(staging, ec);

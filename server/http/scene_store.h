@@ -136,6 +136,9 @@ class SceneStore {
   // Extracts, validates, prepares and publishes a tar archive as scene `name`, completely or not
   // at all. Throws TarError / InputError (400), GeometryError (422).
   PutResult Put(const std::string& name, std::istream& tar);
+  // The first half of Put: extracts the archive into a fresh directory inside tmp/ and returns
+  // it (removed again when extraction throws). The caller commits it or removes it.
+  std::filesystem::path Extract(std::istream& tar, TarStats* stats);
   // Publishes an already-written scene directory `staging` (inside tmp_dir()) as `name`: the
   // second half of Put, also used for the demo scene.
   PutResult Commit(const std::string& name, const std::filesystem::path& staging);

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "core/util/error.h"
+#include "server/http/jobs.h"
 #include "server/http/log.h"
 #include "server/http/scene_store.h"
 #include "server/http/work_queue.h"
@@ -43,6 +44,12 @@ int RunServe(const ServeOptions& options) {
                          [&engine] { return engine.CreateWorkerState(); });
   Metrics metrics;
   Service service(options.service, store, engine, render_queue, upload_queue, metrics, log);
+  // Photo imports (PUT of plain photos): jobs persisted under <data>/jobs, one import at a time.
+  JobStore jobs(data / "jobs", log);
+  jobs.Open();
+  WorkQueue import_queue("import", 1, options.upload_queue);
+  PhotoImportJobs imports(jobs, store, import_queue, log);
+  service.SetPhotoImports(&imports);
   HttpServer server(options.http, service, store, log);
   const std::uint16_t port = server.Listen();
 
@@ -80,6 +87,7 @@ int RunServe(const ServeOptions& options) {
   const int cut = server.Run();
   render_queue.Shutdown();  // Before the server's io_context goes: jobs post their replies to it.
   upload_queue.Shutdown();
+  import_queue.Shutdown();  // A running import finishes (it is marked failed if killed instead).
   log.Info("stopped", {{"connections_cut", cut}});
   return 0;
 }

@@ -8,6 +8,7 @@
 
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "server/http/jobs.h"
 #include "server/http/log.h"
 #include "server/http/viewer_page.h"
 
@@ -140,7 +141,7 @@ const std::vector<RouteSpec>& Routes() {
        "putScene",
        BodyKind::kUpload,
        true,
-       {200, 201, 400, 401, 413, 415, 422, 503}},
+       {200, 201, 202, 400, 401, 413, 415, 422, 503}},
       {"DELETE", "/v1/scenes/{name}", "deleteScene", BodyKind::kNone, true, {204, 400, 401, 404}},
       {"GET",
        "/v1/scenes/{name}/views/{i}/image",
@@ -166,6 +167,15 @@ const std::vector<RouteSpec>& Routes() {
        BodyKind::kJson,
        false,
        {200, 400, 404, 413, 415, 422, 503}},
+      // Seeds from a photo that is not in the scene (image/* body; server/http/service_seeds.cc).
+      {"POST",
+       "/v1/scenes/{name}/seeds",
+       "postSeeds",
+       BodyKind::kImage,
+       false,
+       {200, 400, 404, 413, 415, 422, 503}},
+      // Background jobs: photo imports started by PUT (server/http/service_jobs.cc).
+      {"GET", "/v1/jobs/{id}", "getJob", BodyKind::kNone, false, {200, 400, 404}},
   };
   return routes;
 }
@@ -335,6 +345,7 @@ Service::Service(ServiceOptions options, SceneStore& store, const Engine& engine
 
 std::size_t Service::BodyLimit(const RouteMatch& m) const {
   if (m.route && m.route->body == BodyKind::kUpload) return options_.upload_limit;
+  if (m.route && m.route->body == BodyKind::kImage) return options_.image_body_limit;
   return options_.json_body_limit;
 }
 
@@ -384,6 +395,14 @@ std::optional<Response> Service::CheckHead(const Request& head,
                            "(got \"" +
                                std::string(head.Header("content-type")).substr(0, 80) +
                                "\"); make it with: tar -C SCENE_DIR -cf - .",
+                           "content-type");
+  } else if (m.route->body == BodyKind::kImage) {
+    const std::string t = MediaType(head.Header("content-type"));
+    if (t.rfind("image/", 0) != 0)
+      return ErrorResponse(415, "unsupported_media_type",
+                           "the body must be a photo of the scene (Content-Type: image/jpeg, "
+                           "image/png or image/x-portable-graymap), got \"" +
+                               std::string(head.Header("content-type")).substr(0, 80) + "\"",
                            "content-type");
   } else if (m.route->body == BodyKind::kJson) {
     const std::string t = MediaType(head.Header("content-type"));
@@ -465,6 +484,7 @@ Response Service::Dispatch(const Request& req, const RouteMatch& m,
   if (id == "readyz") return Readyz();
   if (id == "metrics") return MetricsText();
   if (id == "listScenes") return ListScenes();
+  if (id == "getJob") return GetJob(param("id"));
   RequireValidName(param("name"));
   if (id == "getScene") return SceneSummary(param("name"));
   if (id == "getViewImage") return ViewImage(param("name"), param("i"));
@@ -473,6 +493,8 @@ Response Service::Dispatch(const Request& req, const RouteMatch& m,
   // Queued: the worker answers through `done`. Until they return, these throw their refusals.
   if (id == "putScene") {
     PutScene(req, upload, param("name"), done);
+  } else if (id == "postSeeds") {
+    PhotoSeeds(req, param("name"), done);
   } else {
     Compute(req, param("name"), id == "render", done);
   }
@@ -641,15 +663,44 @@ void Service::PutScene(const Request& req, std::shared_ptr<TempFile> upload,
       } else {
         in = std::make_unique<std::istringstream>(*body);
       }
-      SceneStore::PutResult put = store_.Put(name, *in);
-      r = JsonResponse(put.created ? 201 : 200, SummarizeScene(store_, put.version));
-      r.headers.push_back({"Location", "/v1/scenes/" + name});
-      log_.Info(put.created ? "scene created" : "scene replaced",
-                {{"scene", name},
-                 {"version", put.version->version_id()},
-                 {"files", put.tar.files},
-                 {"bytes", put.tar.bytes},
-                 {"ms", MsSince(t0)}});
+      TarStats tar;
+      const fs::path staging = store_.Extract(*in, &tar);
+      fs::path photos_dir;
+      bool handed_over = false;
+      try {
+        if (PhotoImportJobs::IsPhotoUpload(staging, &photos_dir)) {
+          // Plain photos: an import job (server/http/jobs.h) answers 202 and owns `staging`.
+          if (!imports_)
+            throw ApiError(400, "invalid_input",
+                           "the archive holds photos but no scene.json, and this server does "
+                           "not import photos",
+                           "body");
+          const Job job = imports_->Start(name, staging, photos_dir);
+          handed_over = true;
+          r = JsonResponse(202, job.ToJson());
+          r.headers.push_back({"Location", "/v1/jobs/" + job.id});
+          log_.Info(
+              "photo import queued",
+              {{"scene", name}, {"job", job.id}, {"photos", job.photos}, {"ms", MsSince(t0)}});
+        } else {
+          SceneStore::PutResult put = store_.Commit(name, staging);
+          handed_over = true;
+          r = JsonResponse(put.created ? 201 : 200, SummarizeScene(store_, put.version));
+          r.headers.push_back({"Location", "/v1/scenes/" + name});
+          log_.Info(put.created ? "scene created" : "scene replaced",
+                    {{"scene", name},
+                     {"version", put.version->version_id()},
+                     {"files", tar.files},
+                     {"bytes", tar.bytes},
+                     {"ms", MsSince(t0)}});
+        }
+      } catch (...) {
+        if (!handed_over) {
+          std::error_code ec;
+          fs::remove_all(staging, ec);
+        }
+        throw;
+      }
     } catch (...) {
       r = ErrorFromException(std::current_exception());
     }

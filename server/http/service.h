@@ -22,6 +22,7 @@
 namespace sv::server {
 
 class Logger;
+class PhotoImportJobs;
 
 // A spooled upload file, deleted when the last holder is done with it.
 struct TempFile {
@@ -35,15 +36,19 @@ struct TempFile {
 inline constexpr std::size_t kDefaultJsonBodyLimit = 1u << 20;  // transfer, render: 1 MiB.
 inline constexpr std::size_t kDefaultUploadLimit = 256u << 20;  // PUT scene: 256 MiB.
 inline constexpr int kRetryAfterSeconds = 1;
+// POST .../seeds with a photo: 32 MiB.
+inline constexpr std::size_t kDefaultImageBodyLimit = 32u << 20;
 
 struct ServiceOptions {
   std::string token;                      // Bearer token for PUT and DELETE; empty: open.
   std::vector<std::string> cors_origins;  // Allowed browser origins ("*": any); empty: CORS off.
   std::size_t json_body_limit = kDefaultJsonBodyLimit;
   std::size_t upload_limit = kDefaultUploadLimit;
+  std::size_t image_body_limit = kDefaultImageBodyLimit;
 };
 
-enum class BodyKind { kNone, kJson, kUpload };
+// kImage: a photo (image/*), read into memory (POST .../seeds).
+enum class BodyKind { kNone, kJson, kUpload, kImage };
 
 struct RouteSpec {
   const char* method;
@@ -101,6 +106,9 @@ class Service {
   bool draining() const { return draining_.load(); }
 
   const ServiceOptions& options() const { return options_; }
+  // Photo imports (PUT of a tar of plain photos, GET /v1/jobs/{id}); without it such an upload
+  // is refused (400) and no job exists.
+  void SetPhotoImports(PhotoImportJobs* imports) { imports_ = imports; }
   Metrics& metrics() const { return metrics_; }
 
  private:
@@ -119,6 +127,11 @@ class Service {
                 std::function<void(Response)> done);
   void Compute(const Request& req, const std::string& name, bool render,
                std::function<void(Response)> done);
+  // GET /v1/jobs/{id} (server/http/service_jobs.cc).
+  Response GetJob(const std::string& id) const;
+  // POST /v1/scenes/{name}/seeds with a photo (server/http/service_seeds.cc): the seeds that
+  // render that photo's viewpoint, computed on the render queue.
+  void PhotoSeeds(const Request& req, const std::string& name, std::function<void(Response)> done);
   void Finish(const Request& req, Response& resp) const;  // CORS, request id, close.
 
   ServiceOptions options_;
@@ -129,6 +142,7 @@ class Service {
   Metrics& metrics_;
   Logger& log_;
   std::atomic<bool> draining_{false};
+  PhotoImportJobs* imports_ = nullptr;
 };
 
 // Maps what the engine and the store throw to API errors, in one place: ApiError as it is,
