@@ -7,3 +7,10 @@ foreach(module IN ITEMS util scene synth vgg geometry transfer matching plan mes
     add_subdirectory(${module})
   endif()
 endforeach()
+# On top of the pipeline: view specifications -> seeds documents (views), camera paths -> MP4
+# fly-bys (movie).
+foreach(module IN ITEMS views movie)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()

@@ -27,6 +27,31 @@ packages=(
 )
 # Only the tests need these (tests/server/viewer_browser_test: the viewer in headless Chromium).
 test_packages=(chromium)
+# Movies (core/movie): H.264 in MP4 through FFmpeg's libraries (libavcodec has libx264).
+packages+=(libavcodec-dev libavformat-dev libavutil-dev libswscale-dev)
+runtime_packages+=(libavcodec59 libavformat59 libavutil57 libswscale6)
+
+# The tests' npm packages (package.json, package-lock.json: the OpenAPI validator and
+# playwright-core, which drives Debian's chromium and downloads no browser), with Node.js from
+# Debian when no node is installed. Default mode only (the test command).
+install_npm_packages() {
+  [ -n "${1:-}" ] && return 0
+  local root
+  root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+  if ! command -v npm >/dev/null 2>&1; then
+    echo "install-deps: installing nodejs npm"
+    local sudo=""
+    if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null
+  fi
+  if (cd "$root" && npm ls --silent >/dev/null 2>&1); then
+    echo "install-deps: npm packages present"
+  else
+    echo "install-deps: npm ci (package-lock.json)"
+    (cd "$root" && npm ci --no-audit --no-fund --silent)
+  fi
+}
 
 if [ "${1:-}" = "--runtime" ]; then
   packages=("${runtime_packages[@]}")
@@ -48,6 +73,7 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
+  install_npm_packages "${1:-}"
   exit 0
 fi
 
@@ -57,4 +83,5 @@ if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+install_npm_packages "${1:-}"
 echo "install-deps: done"

@@ -1,4 +1,4 @@
-openapi: 3.0.3
+openapi: 3.1.0
 info:
   title: sparseview render service
   version: "1"
@@ -6,7 +6,10 @@ info:
     Novel views of a piecewise-planar scene from a few uncalibrated photographs, served over HTTP
     by `sparseview serve` (server/README.md). Scenes are uploaded as tar archives of a scene
     directory (proto/scene.md), kept on disk under the data directory and in memory, and rendered
-    from seed points (the seeds document of the transfer engine).
+    from seed points (the seeds document of the transfer engine) or from a view specification
+    (view.schema.json: between two views directly or rectified, a blend of views, a camera at a
+    pose, an orbit) that the server turns into seed points; camera paths of view specifications
+    become MP4 fly-bys.
 
     Errors: every error response is JSON {"error": {"code", "message", "field"}}
     (error.schema.json). Besides the statuses each operation lists, any request can get the
@@ -22,6 +25,11 @@ info:
     --upload-limit (PUT, default 256 MiB), --header-limit (16 KiB), --read-timeout (15 s),
     --request-timeout (30 s), --upload-timeout (600 s), --render-queue (32 waiting renders),
     --upload-queue (4 waiting uploads). A full queue answers 503 with Retry-After at once.
+    Movies: --movie-limit (frames x width x height, default 400 megapixels) and
+    --movie-max-frames (3000); a larger movie is refused with 413 movie_too_large before it is
+    queued.
+
+    Request bodies are strict: an unknown field is refused with 400 invalid_input naming it.
 x-sparseview-any-route-statuses: [404, 405, 408, 413, 431, 500]
 servers:
   - url: http://127.0.0.1:8080
@@ -45,6 +53,14 @@ components:
       $ref: transfer_report.schema.json
     Health:
       $ref: health.schema.json
+    View:
+      $ref: view.schema.json
+    ViewRequest:
+      $ref: view_request.schema.json
+    SeedsResponse:
+      $ref: seeds_response.schema.json
+    MovieRequest:
+      $ref: movie_request.schema.json
   responses:
     Error:
       description: An error; `code` says which (error.schema.json lists the codes).
@@ -314,8 +330,8 @@ paths:
       - $ref: "#/components/parameters/name"
     post:
       operationId: render
-      summary: Render the novel view the seeds define.
-      description: The body is the seeds document plus output options (render_request.schema.json). The answer is the image, with a Server-Timing header per stage (queue, load, transfer, plan, draw, readback, encode, total), the render plan's triangle counts (X-Sparseview-Triangles) and the source views drawn (X-Sparseview-Sources).
+      summary: Render the novel view the seeds or a view specification define.
+      description: The body is the seeds document, or a view request with "view" (view.schema.json) instead of "seeds", plus output options (render_request.schema.json). The answer is the image, with a Server-Timing header per stage (queue, load, transfer, plan, draw, readback, encode, total), the render plan's triangle counts (X-Sparseview-Triangles) and the source views drawn (X-Sparseview-Sources).
       requestBody:
         required: true
         content:
@@ -343,6 +359,88 @@ paths:
                 type: string
                 format: binary
             image/jpeg:
+              schema:
+                type: string
+                format: binary
+        '400':
+          $ref: "#/components/responses/Error"
+        '404':
+          $ref: "#/components/responses/Error"
+        '413':
+          $ref: "#/components/responses/Error"
+        '415':
+          $ref: "#/components/responses/Error"
+        '422':
+          $ref: "#/components/responses/Error"
+        '503':
+          $ref: "#/components/responses/Overloaded"
+  /v1/scenes/{name}/seeds:
+    parameters:
+      - $ref: "#/components/parameters/name"
+    post:
+      operationId: postSeeds
+      summary: The seeds document of a view specification, with its validity report.
+      description: The body is a view request (view_request.schema.json) - the view (between two views directly or rectified, a blend, a camera at a pose, an orbit), optionally its size, sources and transfer method. The answer is the seeds document (post it to /transfer or /render as it is) plus its report (the form, the sources chosen and why, the residual of one projective camera fitted to the seeds (0 for a physically valid view), the rectification and self-calibration used, warnings). Camera, orbit and rectified views need the scene's self-calibration (GET /v1/scenes/{name} self_calibration); where it failed, or a pair cannot be rectified (an epipole inside an image, a mirrored rectification), the answer is 422 with the reason.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: "#/components/schemas/ViewRequest"
+      responses:
+        '200':
+          description: The seeds document and its report.
+          headers:
+            Server-Timing:
+              schema:
+                type: string
+          content:
+            application/json:
+              schema:
+                $ref: "#/components/schemas/SeedsResponse"
+        '400':
+          $ref: "#/components/responses/Error"
+        '404':
+          $ref: "#/components/responses/Error"
+        '413':
+          $ref: "#/components/responses/Error"
+        '415':
+          $ref: "#/components/responses/Error"
+        '422':
+          $ref: "#/components/responses/Error"
+        '503':
+          $ref: "#/components/responses/Overloaded"
+  /v1/scenes/{name}/movie:
+    parameters:
+      - $ref: "#/components/parameters/name"
+    post:
+      operationId: postMovie
+      summary: An MP4 fly-by along a camera path of view specifications.
+      description: The body is a camera path (movie_request.schema.json) - keyframes of view specifications at times in seconds, the size and fps. Every frame is rendered like a render request and the movie is encoded as H.264 (High profile, yuv420p) in MP4 with the index first (faststart), which browsers play. The movie is rendered on one render worker before the answer starts; one larger than --movie-limit megapixels (frames x width x height) or --movie-max-frames frames is refused at once with 413 movie_too_large (it is not run as a job). A frame that cannot be made is 422 naming the frame and its keyframes.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: "#/components/schemas/MovieRequest"
+      responses:
+        '200':
+          description: The movie.
+          headers:
+            Server-Timing:
+              description: Stages summed over the frames (queue, load, seeds, plan, draw, encode, total).
+              schema:
+                type: string
+            X-Sparseview-Sources:
+              description: The source views every frame was rendered from, as an RFC 8941 list.
+              schema:
+                type: string
+            X-Sparseview-Frames:
+              description: The number of frames.
+              schema:
+                type: integer
+          content:
+            video/mp4:
               schema:
                 type: string
                 format: binary

@@ -9,3 +9,5 @@ sv_add_library(sv_server
 
 add_executable(sparseview main.cc)
 target_link_libraries(sparseview PRIVATE sv_server sv_warnings)
+# View specifications and movies (`sparseview seeds|render --view-spec`, `sparseview movie`).
+target_link_libraries(sv_server PUBLIC sv_views sv_movie)

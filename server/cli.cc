@@ -33,6 +33,7 @@ int Run(int argc, char** argv) {
   AddSeedsCommand(app);
   AddEvalCommand(app);
   AddServeCommand(app);
+  AddMovieCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

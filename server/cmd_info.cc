@@ -3,6 +3,8 @@
 // stage 1: "the average distance of each point to its correspondent epipolar line is displayed"):
 // per pair the fit, its RMS and noise estimate, whether a homography explains it as well
 // (degenerate), and the N points farthest from their epipolar lines, for the operator to check.
+// Always the self-calibration (core/views): the focal length of every view and the reprojection
+// RMS of the metric reconstruction.
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
@@ -10,6 +12,7 @@
 
 #include "core/scene/scene_io.h"
 #include "core/transfer/scene_geometry.h"
+#include "core/views/self_calibration.h"
 #include "server/commands.h"
 
 namespace sv::cli {
@@ -21,8 +24,7 @@ struct InfoArgs {
   int residuals = -1;  // -1: not asked; else how many worst points per pair.
 };
 
-nlohmann::json Residuals(const Scene& scene, int worst) {
-  const SceneGeometry g = ComputeSceneGeometry(scene);
+nlohmann::json Residuals(const SceneGeometry& g, int worst) {
   nlohmann::json pairs = nlohmann::json::array();
   for (const PairGeometry& p : g.pairs) {
     nlohmann::json e = {{"views", {p.view_a, p.view_b}},
@@ -108,6 +110,26 @@ nlohmann::json Summary(const Scene& scene) {
   return s;
 }
 
+void PrintCalibration(const nlohmann::json& c) {
+  if (!c.value("ok", false)) {
+    std::printf("  self-calibration: none (%s)\n", c.value("reason", std::string("?")).c_str());
+    return;
+  }
+  std::printf(
+      "  self-calibration (principal point at the centre, square pixels; %s focal "
+      "length, %.0f ms): reprojection RMS %.3f px over %d observations (%d outliers "
+      "dropped), %d points\n",
+      c["focal_model"].get<std::string>().c_str(), c["compute_ms"].get<double>(),
+      c["rms_px"].get<double>(), c["observations"].get<int>(), c["outliers"].get<int>(),
+      c["points"].get<int>());
+  for (const auto& v : c["views"])
+    std::printf("    [%d] focal %8.1f px, RMS %.3f px over %d observations\n", v["view"].get<int>(),
+                v["focal_px"].get<double>(), v["rms_px"].get<double>(),
+                v["observations"].get<int>());
+  for (const auto& w : c["warnings"])
+    std::printf("  warning: %s\n", w.get<std::string>().c_str());
+}
+
 void PrintText(const nlohmann::json& s) {
   std::printf("scene \"%s\" (%s)\n", s["name"].get<std::string>().c_str(),
               s["dir"].get<std::string>().c_str());
@@ -143,11 +165,14 @@ void AddInfoCommand(CLI::App& app) {
     const Scene scene = LoadScene(args->scene_dir);  // Images decoded: validated completely.
     nlohmann::json s = Summary(scene);
     const bool residuals = cmd->count("--residuals") > 0;
-    if (residuals) s["epipolar"] = Residuals(scene, args->residuals < 0 ? 10 : args->residuals);
+    const SceneGeometry g = ComputeSceneGeometry(scene);
+    if (residuals) s["epipolar"] = Residuals(g, args->residuals < 0 ? 10 : args->residuals);
+    s["self_calibration"] = views::SelfCalibrationToJson(views::SelfCalibrate(scene, g));
     if (args->json) {
       std::cout << s.dump(2) << "\n";
     } else {
       PrintText(s);
+      PrintCalibration(s["self_calibration"]);
       if (residuals) PrintResiduals(s["epipolar"]);
     }
   });

@@ -1,10 +1,14 @@
-// `sparseview render SCENE_DIR --seeds FILE [--sources 0,2] [--size WxH] --out OUT.png|.jpg
-//  [--report REPORT.json] [--overlay triangles,gaps,uncertainty,epipolar] [--gl auto|egl|osmesa]`:
+// `sparseview render SCENE_DIR --seeds FILE|--view-spec FILE [--sources 0,2] [--size WxH]
+//  --out OUT.png|.jpg [--report REPORT.json] [--overlay triangles,gaps,uncertainty,epipolar]
+//  [--gl auto|egl|osmesa]`:
 // the whole chain of core/pipeline on one request (transfer, plan, GL, encode), written
 // atomically. The report holds the transfer report's fields, the plan's triangle counts and the
 // per-stage times (scene load and precomputation included, so a user sees where the time goes).
+// --view-spec: the seeds come from a view specification (core/views); the report adds its
+// validity report under "view".
 #include <cstdio>
 #include <iostream>
+#include <optional>
 
 #include "core/codec/codec.h"
 #include "core/pipeline/novel_view.h"
@@ -14,6 +18,7 @@
 #include "core/util/error.h"
 #include "core/util/fs.h"
 #include "core/util/timing.h"
+#include "core/views/view_seeds.h"
 #include "server/commands.h"
 
 namespace sv::cli {
@@ -22,6 +27,7 @@ namespace {
 struct RenderArgs {
   std::string scene_dir;
   std::string seeds;
+  std::string view_spec;
   std::string out;
   std::string report;
   std::vector<int> sources;
@@ -61,20 +67,37 @@ void RunRender(const RenderArgs& a) {
   out_opt.encode.background = codec::ParseRgb(a.background, "--background");
   render::GlContextOptions gl;
   gl.backend = render::ParseGlBackend(a.gl, "--gl");
+  if (a.seeds.empty() == a.view_spec.empty())
+    throw InputError(
+        "give --seeds FILE (seed points) or --view-spec FILE (a view specification), "
+        "one of them");
   nlohmann::json body;
-  try {
-    body = nlohmann::json::parse(ReadFile(a.seeds));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(a.seeds + ": not valid JSON: " + e.what());
+  if (!a.seeds.empty()) {
+    try {
+      body = nlohmann::json::parse(ReadFile(a.seeds));
+    } catch (const nlohmann::json::parse_error& e) {
+      throw InputError(a.seeds + ": not valid JSON: " + e.what());
+    }
   }
-  if (!a.method.empty()) body.erase("method");  // The command line wins over the document.
-  if (!a.sources.empty()) body.erase("sources");
-
   const Scene scene = LoadScene(a.scene_dir);
+  std::optional<views::ViewRequest> view_request;
+  if (!a.view_spec.empty()) view_request = ReadViewRequest(a.view_spec, scene, a.sources);
   const auto t1 = SteadyClock::now();
   const ScenePrecomputation pre = PrecomputeScene(scene);
   const auto t2 = SteadyClock::now();
-  const NovelViewPlan plan = PlanNovelView(scene, pre, body, nv, a.seeds);
+  nlohmann::json view_report;
+  double view_ms = 0.0;
+  if (view_request) {
+    const views::CalibrationCache calibrations;
+    views::ViewSeeds s = views::SeedsForView({scene, pre.geometry, calibrations}, *view_request);
+    body = std::move(s.document);
+    view_report = std::move(s.report);
+    view_ms = MsBetween(t2, SteadyClock::now());
+  }
+  if (!a.method.empty()) body.erase("method");  // The command line wins over the document.
+  if (!a.sources.empty()) body.erase("sources");
+  const NovelViewPlan plan =
+      PlanNovelView(scene, pre, body, nv, a.seeds.empty() ? a.view_spec : a.seeds);
   const auto t3 = SteadyClock::now();
 
   std::shared_ptr<render::GlShareGroup> group;
@@ -95,6 +118,7 @@ void RunRender(const RenderArgs& a) {
 
   TimingList timing = {{"load", MsBetween(t0, t1)},
                        {"precompute", MsBetween(t1, t2)},
+                       {"view_seeds", view_ms},
                        {"gl_setup", MsBetween(t3, t4)}};
   timing.insert(timing.end(), plan.timing_ms.begin(), plan.timing_ms.end());
   timing.insert(timing.end(), image.timing_ms.begin(), image.timing_ms.end());
@@ -108,6 +132,7 @@ void RunRender(const RenderArgs& a) {
   timing.push_back({"total", request_ms});
   if (!a.report.empty()) {
     nlohmann::json report = NovelViewReport(plan, timing);
+    if (view_request) report["view"] = view_report;
     report["render"] = {{"gl", context->info().platform},
                         {"gl_renderer", context->info().renderer},
                         {"composition", render::CompositionName(out_opt.render.composition)},
@@ -132,6 +157,7 @@ void RunRender(const RenderArgs& a) {
       plan.timing_ms[0].second, plan.timing_ms[1].second, image.timing_ms[0].second,
       image.timing_ms.back().second, a.out.c_str(), a.report.empty() ? "" : " and ",
       a.report.c_str());
+  if (view_request) PrintViewReport(view_report);
   for (const std::string& w : plan.warnings)
     std::fprintf(stderr, "sparseview: warning: %s\n", w.c_str());
 }
@@ -144,8 +170,10 @@ void AddRenderCommand(CLI::App& app) {
       "render", "render the novel view given by seed points (transfer, plan, GL, encode)");
   cmd->add_option("scene_dir", args->scene_dir, "scene directory (scene.json)")->required();
   cmd->add_option("--seeds", args->seeds,
-                  "seeds document {\"width\", \"height\", \"seeds\": [{\"id\", \"x\", \"y\"}]}")
-      ->required();
+                  "seeds document {\"width\", \"height\", \"seeds\": [{\"id\", \"x\", \"y\"}]}");
+  cmd->add_option("--view-spec", args->view_spec,
+                  "instead of --seeds: a view specification (proto/view.schema.json), e.g. "
+                  "{\"view\": {\"between\": [0, 1], \"t\": 0.5, \"method\": \"rectified\"}}");
   cmd->add_option("--out", args->out, "output image, .png (alpha) or .jpg/.jpeg")->required();
   cmd->add_option("--report", args->report,
                   "write the report JSON (transfer fields, triangle counts, timing_ms)");

@@ -3,13 +3,18 @@
 // --sources): the points of view I that every source sees, a random --fraction of them (the
 // protocol of ../shared/data/README.md: half, or 5%), with "sources" set. Rendering it and
 // comparing with view I's real image is the quickest check of a scene.
+// `sparseview seeds SCENE_DIR --view-spec FILE --out FILE [--report REPORT.json]`: the seeds of a
+// view specification (core/views, proto/view.schema.json: between two views, a blend, a camera
+// at a pose, an orbit), with its validity report.
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "core/scene/scene_io.h"
+#include "core/transfer/scene_geometry.h"
 #include "core/transfer/seeds.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "core/views/view_seeds.h"
 #include "server/commands.h"
 
 namespace sv::cli {
@@ -22,12 +27,32 @@ struct SeedsArgs {
   double fraction = 1.0;
   std::uint64_t seed = 1;
   std::string out;
+  std::string view_spec;
+  std::string report;
 };
+
+void RunViewSpec(const SeedsArgs& a, const Scene& scene) {
+  const views::ViewRequest request = ReadViewRequest(a.view_spec, scene, a.sources);
+  const SceneGeometry geometry = ComputeSceneGeometry(scene);
+  const views::CalibrationCache calibrations;
+  const views::ViewSeeds s = views::SeedsForView({scene, geometry, calibrations}, request);
+  WriteFileAtomic(a.out, s.document.dump(1) + "\n");
+  if (!a.report.empty()) WriteFileAtomic(a.report, s.report.dump(2) + "\n");
+  PrintViewReport(s.report);
+  std::printf("seeds: %zu seeds (%dx%d) written to %s%s%s\n", s.document["seeds"].size(), s.width,
+              s.height, a.out.c_str(), a.report.empty() ? "" : ", report to ", a.report.c_str());
+}
 
 void RunSeeds(const SeedsArgs& a) {
   LoadSceneOptions lo;
   lo.decode_images = false;
   const Scene scene = LoadScene(a.scene_dir, lo);
+  if ((a.view >= 0) == !a.view_spec.empty())
+    throw InputError(
+        "give --view I (a source view's own points) or --view-spec FILE (a view "
+        "specification), one of them");
+  if (!a.view_spec.empty()) return RunViewSpec(a, scene);
+  if (!a.report.empty()) throw InputError("--report goes with --view-spec");
   const nlohmann::json doc = SeedsFromView(scene, a.view, a.sources, a.fraction, a.seed);
   WriteFileAtomic(a.out, doc.dump(1) + "\n");
   std::printf("seeds: view %d from views %s: %zu seeds written to %s\n", a.view,
@@ -39,9 +64,17 @@ void RunSeeds(const SeedsArgs& a) {
 void AddSeedsCommand(CLI::App& app) {
   auto args = std::make_shared<SeedsArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "seeds", "write the seeds document that renders a source view from the other views");
+      "seeds",
+      "write the seeds document of a view: a source view from the others (--view), or a view "
+      "specification (--view-spec)");
   cmd->add_option("scene_dir", args->scene_dir, "scene directory (scene.json)")->required();
-  cmd->add_option("--view", args->view, "the view to make novel")->required();
+  cmd->add_option("--view", args->view, "the view to make novel (its own points as seeds)");
+  cmd->add_option("--view-spec", args->view_spec,
+                  "view specification file (proto/view.schema.json): {\"width\", \"height\", "
+                  "\"view\": {\"between\": [0, 1], \"t\": 0.5, \"method\": \"rectified\"}} "
+                  "or a bare view object");
+  cmd->add_option("--report", args->report,
+                  "with --view-spec: write the validity report (sources, one-camera residual)");
   cmd->add_option("--sources", args->sources, "source views (default: every other view)")
       ->delimiter(',');
   cmd->add_option("--fraction", args->fraction,

@@ -4,6 +4,12 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/scene/scene.h"
+#include "core/views/view_spec.h"
 
 namespace sv::cli {
 
@@ -15,10 +21,19 @@ void AddRenderCommand(CLI::App& app);
 void AddSeedsCommand(CLI::App& app);
 void AddEvalCommand(CLI::App& app);
 void AddServeCommand(CLI::App& app);
+void AddMovieCommand(CLI::App& app);
 
 // --size "WIDTHxHEIGHT" (digits only) -> width, height; InputError naming --size otherwise. The
 // caller checks the range it accepts.
 void ParseSizeOption(const std::string& text, int* width, int* height);
+
+// A --view-spec file (server/view_files.cc): a view request {"width", "height", "view", "sources",
+// "method"} or a bare view object; `sources`, when not empty, replaces the file's. InputError
+// naming the file and the field.
+views::ViewRequest ReadViewRequest(const std::string& file, const Scene& scene,
+                                   const std::vector<int>& sources);
+// Prints a view's validity report (sources and why, one-camera residual, warnings) on stdout.
+void PrintViewReport(const nlohmann::json& report);
 
 // Parses argv, runs the chosen subcommand, returns the process exit code (0 ok, 2 bad input,
 // 1 internal error), printing "sparseview: error: ..." on stderr for failures.

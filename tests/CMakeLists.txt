@@ -14,3 +14,8 @@ foreach(module IN ITEMS util scene synth vgg geometry transfer matching plan mes
     add_subdirectory(${module})
   endif()
 endforeach()
+foreach(module IN ITEMS views movie js)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()

@@ -3,8 +3,8 @@
 find_package(Boost 1.74 REQUIRED)
 sv_add_library(sv_http
   SOURCES message.cc log.cc metrics.cc tar_reader.cc work_queue.cc engine.cc scene_store.cc
-          service.cc http_server.cc serve.cc
+          service.cc http_server.cc serve.cc handler_support.cc view_handlers.cc
   DEPS sv_scene sv_util nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE_DEPS Boost::headers)
 # The engine (core/pipeline) is called from engine.cc only.
-target_link_libraries(sv_http PRIVATE sv_pipeline sv_synth)
+target_link_libraries(sv_http PRIVATE sv_pipeline sv_synth sv_views sv_movie)

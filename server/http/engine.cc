@@ -7,9 +7,12 @@
 
 #include <algorithm>
 #include <bit>
+#include <chrono>
 #include <mutex>
+#include <set>
 
 #include "core/codec/codec.h"
+#include "core/movie/movie.h"
 #include "core/pipeline/novel_view.h"
 #include "core/pipeline/render_novel_view.h"
 #include "core/render/gl_context.h"
@@ -18,12 +21,17 @@
 #include "core/synth/synth.h"
 #include "core/transfer/transfer.h"
 #include "core/util/error.h"
+#include "core/util/fs.h"
+#include "core/views/view_seeds.h"
 
 namespace sv::server {
 
 struct EngineSceneState {
   ScenePrecomputation pre;
   std::shared_ptr<const render::SceneTextures> textures;  // null without GL
+  // Self-calibrations by set of views (view specifications that need metric cameras); the one
+  // of every view is computed at load, for the scene summary.
+  std::shared_ptr<views::CalibrationCache> calibrations;
 };
 
 struct Engine::Impl {
@@ -51,6 +59,39 @@ std::size_t CpuBytes(const Scene& scene) {
     bytes += v.image.size() + sizeof(SceneView);
   }
   return bytes;
+}
+
+// The fields a transfer body may have: the seeds document's, and "report" (what POST /seeds
+// answers beside the document, ignored) so that its answer can be posted as it is.
+const std::set<std::string>& TransferFields() {
+  static const std::set<std::string> f = {"width",   "height", "seeds",
+                                          "sources", "method", "report"};
+  return f;
+}
+const std::set<std::string>& RenderOptionFields() {
+  static const std::set<std::string> f = {"format", "quality", "overlay", "background"};
+  return f;
+}
+
+// The seeds document of a request body: the body itself, or the seeds a view request ("view")
+// turns into. Unknown fields are refused (InputError naming the field).
+nlohmann::json SeedsDocumentOf(const LoadedScene& scene, const nlohmann::json& body,
+                               const std::set<std::string>& extra, nlohmann::json* report) {
+  if (body.is_object() && body.contains("view")) {
+    if (body.contains("seeds"))
+      throw InputError("request body: give \"seeds\" or \"view\", not both", "view");
+    const views::ViewRequest request =
+        views::ParseViewRequest(body, "request body", int(scene.scene.views.size()), extra);
+    const views::ViewContext ctx{scene.scene, scene.engine->pre.geometry,
+                                 *scene.engine->calibrations};
+    views::ViewSeeds seeds = views::SeedsForView(ctx, request);
+    if (report) *report = std::move(seeds.report);
+    return std::move(seeds.document);
+  }
+  std::set<std::string> allowed = TransferFields();
+  allowed.insert(extra.begin(), extra.end());
+  views::RejectUnknownFields(body, "", allowed, "request body");
+  return body;
 }
 
 std::size_t PrecomputationBytes(const ScenePrecomputation& pre) {
@@ -151,6 +192,9 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
     }
   }
   if (impl_->group) state->textures = render::SceneTextures::Upload(impl_->group, scene);
+  state->calibrations = std::make_shared<views::CalibrationCache>();
+  loaded->engine_summary["self_calibration"] =
+      views::SelfCalibrationToJson(*state->calibrations->Get(scene, state->pre.geometry, {}));
 
   loaded->memory.cpu_bytes = CpuBytes(scene) + PrecomputationBytes(state->pre);
   loaded->memory.gpu_bytes = state->textures ? state->textures->gl_bytes() : 0;
@@ -191,7 +235,72 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
 
 nlohmann::json Engine::Transfer(const LoadedScene& scene, const nlohmann::json& seeds) const {
   if (!scene.engine) throw EngineUnavailable("the scene was not prepared by the engine");
-  return RunTransferRequest(scene.scene, scene.engine->pre.geometry, seeds);
+  return RunTransferRequest(scene.scene, scene.engine->pre.geometry,
+                            SeedsDocumentOf(scene, seeds, {}, nullptr));
+}
+
+nlohmann::json Engine::Seeds(const LoadedScene& scene, const nlohmann::json& body) const {
+  if (!scene.engine) throw EngineUnavailable("the scene was not prepared by the engine");
+  const views::ViewRequest request =
+      views::ParseViewRequest(body, "request body", int(scene.scene.views.size()));
+  const views::ViewContext ctx{scene.scene, scene.engine->pre.geometry,
+                               *scene.engine->calibrations};
+  views::ViewSeeds seeds = views::SeedsForView(ctx, request);
+  nlohmann::json out = std::move(seeds.document);
+  out["report"] = std::move(seeds.report);
+  return out;
+}
+
+void Engine::CheckMovie(const Scene& meta, const nlohmann::json& body,
+                        const MovieLimitOptions& limits) {
+  const movie::MovieRequest request =
+      movie::ParseMovieRequest(body, "request body", int(meta.views.size()));
+  const auto [W, H] = views::PathSize(meta, request.path);
+  try {
+    movie::CheckMovieLimits(request, W, H, {limits.max_megapixels, limits.max_frames});
+  } catch (const movie::MovieTooLarge& e) {
+    throw RequestTooLarge(e.what(), e.field());
+  }
+}
+
+MovieOutput Engine::Movie(WorkerState& worker, const LoadedScene& scene, const nlohmann::json& body,
+                          const MovieLimitOptions& limits) const {
+  auto& w = static_cast<RenderWorker&>(worker);
+  if (!w.renderer) throw EngineUnavailable("no OpenGL context on this render worker: " + w.error);
+  if (!scene.engine || !scene.engine->textures)
+    throw EngineUnavailable("the scene's textures are not on the GPU (no GL context at load)");
+  const movie::MovieRequest request =
+      movie::ParseMovieRequest(body, "request body", int(scene.scene.views.size()));
+  // The muxer writes a file (faststart rewrites it); it lives only for this request.
+  const auto dir =
+      std::filesystem::temp_directory_path() /
+      ("sparseview-movie-" + std::to_string(reinterpret_cast<std::uintptr_t>(&w)) + "-" +
+       std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
+  std::filesystem::create_directories(dir);
+  struct Remove {
+    std::filesystem::path p;
+    ~Remove() {
+      std::error_code ec;
+      std::filesystem::remove_all(p, ec);
+    }
+  } remove{dir};
+  movie::MovieResult r;
+  try {
+    r = movie::RenderMovie(scene.scene, scene.engine->pre, *scene.engine->calibrations, *w.renderer,
+                           *scene.engine->textures, request,
+                           {limits.max_megapixels, limits.max_frames}, dir / "movie.mp4");
+  } catch (const movie::MovieTooLarge& e) {
+    throw RequestTooLarge(e.what(), e.field());
+  }
+  MovieOutput out;
+  out.bytes = ReadFile(dir / "movie.mp4");
+  out.frames = r.frames;
+  out.width = r.width;
+  out.height = r.height;
+  out.fps = r.fps;
+  out.sources = r.sources;
+  out.timing_ms = r.timing_ms;
+  return out;
 }
 
 RenderOutput Engine::Render(WorkerState& worker, const LoadedScene& scene,
@@ -200,7 +309,8 @@ RenderOutput Engine::Render(WorkerState& worker, const LoadedScene& scene,
   if (!w.renderer) throw EngineUnavailable("no OpenGL context on this render worker: " + w.error);
   if (!scene.engine || !scene.engine->textures)
     throw EngineUnavailable("the scene's textures are not on the GPU (no GL context at load)");
-  const NovelViewPlan plan = PlanNovelView(scene.scene, scene.engine->pre, seeds);
+  const NovelViewPlan plan = PlanNovelView(
+      scene.scene, scene.engine->pre, SeedsDocumentOf(scene, seeds, RenderOptionFields(), nullptr));
   NovelViewOutputOptions out;
   out.encode.format =
       options.format == "jpeg" ? codec::ImageFormat::kJpeg : codec::ImageFormat::kPng;

@@ -70,6 +70,32 @@ struct RenderOutput {
   std::vector<int> sources;
 };
 
+// A movie above the server's limits (--movie-limit, --movie-max-frames): HTTP 413.
+class RequestTooLarge : public std::runtime_error {
+ public:
+  RequestTooLarge(const std::string& message, std::string field)
+      : std::runtime_error(message), field_(std::move(field)) {}
+  const std::string& field() const { return field_; }
+
+ private:
+  std::string field_;
+};
+
+struct MovieLimitOptions {
+  double max_megapixels = 400.0;  // frames x width x height / 1e6
+  int max_frames = 3000;
+};
+
+struct MovieOutput {
+  std::string bytes;  // video/mp4
+  int frames = 0;
+  int width = 0;
+  int height = 0;
+  double fps = 0.0;
+  std::vector<int> sources;
+  std::vector<std::pair<std::string, double>> timing_ms;
+};
+
 // The engine is not part of this build, or could not start (no GL context): HTTP 503.
 class EngineUnavailable : public std::runtime_error {
  public:
@@ -109,9 +135,22 @@ class Engine {
   // the transfer report. Throws InputError (400), GeometryError (422), EngineUnavailable (503).
   nlohmann::json Transfer(const LoadedScene& scene, const nlohmann::json& seeds) const;
 
-  // POST /render on a worker. Same exceptions as Transfer.
+  // POST /render on a worker: the seeds document, or a view request with "view" instead of
+  // "seeds" (core/views), plus the render options. Same exceptions as Transfer.
   RenderOutput Render(WorkerState& worker, const LoadedScene& scene, const nlohmann::json& seeds,
                       const RenderOptions& options) const;
+
+  // POST /seeds: a view request ({"width", "height", "view", "sources", "method"}, core/views)
+  // -> the seeds document with its validity report under "report". Same exceptions as Transfer.
+  nlohmann::json Seeds(const LoadedScene& scene, const nlohmann::json& body) const;
+
+  // POST /movie before it is queued: the body parsed against the scene's views and its size
+  // checked (RequestTooLarge), so a refused movie costs no render worker.
+  static void CheckMovie(const Scene& meta, const nlohmann::json& body,
+                         const MovieLimitOptions& limits);
+  // POST /movie on a worker: every frame rendered and encoded (H.264 in MP4, faststart).
+  MovieOutput Movie(WorkerState& worker, const LoadedScene& scene, const nlohmann::json& body,
+                    const MovieLimitOptions& limits) const;
 
   // Writes the built-in demo scene (core/synth, house with an occluding box) into `dir` (an
   // empty directory); returns true.

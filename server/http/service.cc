@@ -8,6 +8,7 @@
 
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "server/http/handler_support.h"
 #include "server/http/log.h"
 #include "server/http/viewer_page.h"
 
@@ -17,11 +18,7 @@ using nlohmann::json;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double MsSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
+using Clock = HandlerClock;
 
 std::vector<std::string> Segments(const std::string& path) {
   std::vector<std::string> out;
@@ -73,11 +70,6 @@ std::string ImageContentType(const std::string& file) {
   return "application/octet-stream";
 }
 
-ApiError SceneNotFound(const std::string& name) {
-  return ApiError(404, "scene_not_found",
-                  "no scene named \"" + name + "\" (GET /v1/scenes lists them)", "name");
-}
-
 void RequireValidName(const std::string& name) {
   if (!IsValidSceneName(name))
     throw ApiError(400, "invalid_name",
@@ -85,17 +77,6 @@ void RequireValidName(const std::string& name) {
                        "\" (accepted: 1-64 characters of A-Z a-z 0-9 . _ -, starting with a letter "
                        "or digit)",
                    "name");
-}
-
-std::string ServerTiming(const std::vector<std::pair<std::string, double>>& stages) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(3);
-  for (size_t i = 0; i < stages.size(); ++i) {
-    if (i) s << ", ";
-    s << stages[i].first << ";dur=" << stages[i].second;
-  }
-  return s.str();
 }
 
 }  // namespace
@@ -163,6 +144,19 @@ const std::vector<RouteSpec>& Routes() {
       {"POST",
        "/v1/scenes/{name}/render",
        "render",
+       BodyKind::kJson,
+       false,
+       {200, 400, 404, 413, 415, 422, 503}},
+      // server/http/view_handlers.cc
+      {"POST",
+       "/v1/scenes/{name}/seeds",
+       "postSeeds",
+       BodyKind::kJson,
+       false,
+       {200, 400, 404, 413, 415, 422, 503}},
+      {"POST",
+       "/v1/scenes/{name}/movie",
+       "postMovie",
        BodyKind::kJson,
        false,
        {200, 400, 404, 413, 415, 422, 503}},
@@ -320,6 +314,8 @@ json SummarizeScene(const SceneStore& store, const SceneSnapshot& v) {
       {"engine",
        {{"transfer", Engine::TransferBuilt()},
         {"render", info.engine_summary.value("render", false)}}}};
+  if (auto it = info.engine_summary.find("self_calibration"); it != info.engine_summary.end())
+    doc["self_calibration"] = *it;
   return doc;
 }
 
@@ -473,6 +469,8 @@ Response Service::Dispatch(const Request& req, const RouteMatch& m,
   // Queued: the worker answers through `done`. Until they return, these throw their refusals.
   if (id == "putScene") {
     PutScene(req, upload, param("name"), done);
+  } else if (id == "postSeeds" || id == "postMovie") {
+    ComputeView(req, param("name"), id == "postMovie", done);
   } else {
     Compute(req, param("name"), id == "render", done);
   }

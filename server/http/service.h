@@ -41,6 +41,7 @@ struct ServiceOptions {
   std::vector<std::string> cors_origins;  // Allowed browser origins ("*": any); empty: CORS off.
   std::size_t json_body_limit = kDefaultJsonBodyLimit;
   std::size_t upload_limit = kDefaultUploadLimit;
+  MovieLimitOptions movie;  // POST /movie: larger movies are refused with 413.
 };
 
 enum class BodyKind { kNone, kJson, kUpload };
@@ -119,6 +120,10 @@ class Service {
                 std::function<void(Response)> done);
   void Compute(const Request& req, const std::string& name, bool render,
                std::function<void(Response)> done);
+  // POST /seeds (a view specification's seeds and validity report) and POST /movie (an MP4 of a
+  // camera path), on the render queue: server/http/view_handlers.cc.
+  void ComputeView(const Request& req, const std::string& name, bool movie,
+                   std::function<void(Response)> done);
   void Finish(const Request& req, Response& resp) const;  // CORS, request id, close.
 
   ServiceOptions options_;

@@ -1,0 +1,80 @@
+// Handlers of the view-specification routes (proto/openapi.yaml): POST /v1/scenes/{name}/seeds
+// turns a view specification (proto/view.schema.json) into the seeds document with its validity
+// report; POST /v1/scenes/{name}/movie renders a camera path into an MP4 (H.264, faststart). Both
+// run on the render queue like transfers and renders. A movie is parsed and its size checked
+// before it is queued: one above the limit (ServiceOptions::movie) is refused with 413 at once
+// rather than holding a render worker for minutes.
+#include "core/util/error.h"
+#include "server/http/handler_support.h"
+#include "server/http/service.h"
+
+namespace sv::server {
+
+void Service::ComputeView(const Request& req, const std::string& name, bool movie,
+                          std::function<void(Response)> done) {
+  SceneSnapshot v = store_.Find(name);
+  if (!v) throw SceneNotFound(name);
+  auto body = std::make_shared<nlohmann::json>(ParseJsonObject(
+      req.body, movie ? "a camera path {\"width\", \"height\", \"fps\", \"keyframes\"}"
+                      : "a view request {\"width\", \"height\", \"view\"}"));
+  const MovieLimitOptions limits = options_.movie;
+  if (movie) {
+    try {
+      Engine::CheckMovie(v->meta(), *body, limits);
+    } catch (const RequestTooLarge& e) {
+      throw ApiError(413, "movie_too_large", e.what(), e.field());
+    }
+  }
+  const auto queued = HandlerClock::now();
+  const bool ok = render_queue_.TrySubmit(
+      [this, v, body, movie, limits, done, queued, name](WorkerState* worker) {
+        const double queue_ms = MsSince(queued);
+        const auto t0 = HandlerClock::now();
+        Response r;
+        std::vector<std::pair<std::string, double>> timing = {{"queue", queue_ms}};
+        try {
+          std::shared_ptr<const LoadedScene> scene = store_.Acquire(v);
+          timing.push_back({"load", MsSince(t0)});
+          if (movie) {
+            if (!worker) throw EngineUnavailable("render worker without engine state");
+            MovieOutput out;
+            try {
+              out = engine_.Movie(*worker, *scene, *body, limits);
+            } catch (const RequestTooLarge& e) {
+              throw ApiError(413, "movie_too_large", e.what(), e.field());
+            }
+            r.status = 200;
+            r.body = std::move(out.bytes);
+            r.content_type = "video/mp4";
+            for (auto& s : out.timing_ms)
+              if (s.first != "total") timing.push_back(s);
+            std::string sources;
+            for (const int view : out.sources)
+              sources += (sources.empty() ? "" : ", ") + std::to_string(view);
+            r.headers.push_back({"X-Sparseview-Sources", sources});
+            r.headers.push_back({"X-Sparseview-Frames", std::to_string(out.frames)});
+            r.headers.push_back(
+                {"Content-Disposition", "attachment; filename=\"" + name + "-flyby.mp4\""});
+          } else {
+            const auto t1 = HandlerClock::now();
+            r = JsonResponse(200, engine_.Seeds(*scene, *body));
+            timing.push_back({"seeds", MsSince(t1)});
+          }
+          timing.push_back({"total", queue_ms + MsSince(t0)});
+          for (const auto& [stage, ms] : timing)
+            metrics_.ObserveStage(stage, ms / 1000.0);
+          r.headers.push_back({"Server-Timing", ServerTiming(timing)});
+        } catch (...) {
+          r = ErrorFromException(std::current_exception());
+        }
+        r.scene = name;
+        done(std::move(r));
+      });
+  if (!ok)
+    throw ApiError(503, "overloaded",
+                   std::string("the render queue is full (") +
+                       std::to_string(render_queue_.capacity()) + " waiting); retry later",
+                   "", {{"Retry-After", std::to_string(kRetryAfterSeconds)}});
+}
+
+}  // namespace sv::server

@@ -1,0 +1,188 @@
+// View specifications rendered through the whole pipeline (GL) and scored the way `sparseview
+// eval` scores (core/eval/image_metrics.h: grey PSNR over the hull of the seeds, nothing masked):
+//  * synthetic: a camera at a synthetic novel view's true pose (relative to view 0, in units of
+//    |C_0 - C_1|, focal length from the self-calibration) renders that view >= 30 dB;
+//  * Merton College (true cameras in ../shared/data used for checking only): the camera at view
+//    1's pose relative to view 0, unit view 2, self-calibrated among views 0 and 2 only (view 1
+//    takes no part), puts the seeds within 3 px (median) of view 1's real corners and renders
+//    >= 21 dB against its photograph.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/eval/image_metrics.h"
+#include "core/pipeline/novel_view.h"
+#include "core/pipeline/render_novel_view.h"
+#include "core/render/gl_context.h"
+#include "core/scene/scene_io.h"
+#include "core/synth/synth.h"
+#include "core/views/view_seeds.h"
+#include "tests/render/gl_test_util.h"
+#include "tests/testing/testing.h"
+
+namespace sv::views {
+namespace {
+
+struct Rendered {
+  ViewSeeds seeds;
+  cv::Mat bgra;
+};
+
+Rendered RenderView(const Scene& scene, const ScenePrecomputation& pre,
+                    const CalibrationCache& calibrations, const ViewRequest& request) {
+  Rendered out;
+  out.seeds = SeedsForView({scene, pre.geometry, calibrations}, request);
+  const NovelViewPlan plan = PlanNovelView(scene, pre, out.seeds.document, {}, "view");
+  auto group = render::GlShareGroup::Create();
+  const auto textures = render::SceneTextures::Upload(group, scene);
+  auto context = group->CreateContext();
+  render::Renderer renderer(*context);
+  NovelViewOutputOptions o;
+  o.encode_image = false;
+  out.bgra = RenderNovelView(renderer, *textures, plan, o).bgra;
+  return out;
+}
+
+std::vector<Eigen::Vector2d> SeedPositions(const nlohmann::json& doc) {
+  std::vector<Eigen::Vector2d> x;
+  for (const auto& s : doc["seeds"])
+    x.emplace_back(s["x"].get<double>(), s["y"].get<double>());
+  return x;
+}
+
+// The pose of camera b relative to camera a (x_b = R x_a + t) and the centre distance to c.
+CameraSpec RelativeCamera(const Eigen::Matrix3d& Ra, const Eigen::Vector3d& ta,
+                          const Eigen::Matrix3d& Rb, const Eigen::Vector3d& tb, double unit,
+                          int relative_to, int unit_view) {
+  CameraSpec c;
+  c.relative_to = relative_to;
+  c.unit_view = unit_view;
+  c.rotation = Rb * Ra.transpose();
+  c.translation = (tb - c.rotation * ta) / unit;
+  return c;
+}
+
+TEST(ViewRender, CameraAtASyntheticViewsTruePoseRendersIt) {
+  if (!render::testing::GlAvailable()) GTEST_SKIP() << "no GL context";
+  synth::SynthOptions o;
+  o.preset = synth::Preset::kHouse;
+  const synth::SynthScene synth = synth::Synthesize(o);
+  const Scene scene = synth::ToScene(synth);
+  const ScenePrecomputation pre = PrecomputeScene(scene);
+  const CalibrationCache calibrations;
+  for (const char* name : {"between_0_1", "extrapolated"}) {
+    SCOPED_TRACE(name);
+    const synth::GroundTruthView* novel = nullptr;
+    for (const auto& n : synth.novel)
+      if (n.name == name) novel = &n;
+    ASSERT_NE(novel, nullptr);
+    const auto& c0 = synth.views[0].camera;
+    const auto& c1 = synth.views[1].camera;
+    ViewRequest r;
+    r.width = novel->camera.width;
+    r.height = novel->camera.height;
+    r.view = RelativeCamera(c0.R, c0.t, novel->camera.R, novel->camera.t,
+                            (c0.Center() - c1.Center()).norm(), 0, 1);
+    const Rendered out = RenderView(scene, pre, calibrations, r);
+    const cv::Mat hull =
+        eval::HullMask(SeedPositions(out.seeds.document), r.width.value(), r.height.value());
+    const eval::ImageScore s = eval::ScoreImage(out.bgra, novel->render.image, hull);
+    std::printf(
+        "camera at %s's true pose: %.2f dB over the hull (coverage %.1f%%, %d seeds, "
+        "sources %s, focal %.1f px)\n",
+        name, s.psnr_db, 100 * s.coverage, int(out.seeds.document["seeds"].size()),
+        nlohmann::json(out.seeds.sources).dump().c_str(), out.seeds.camera->focal_px);
+    EXPECT_GE(s.psnr_db, 30.0);
+    EXPECT_GE(s.coverage, 0.99);
+  }
+}
+
+struct MertonCamera {
+  Eigen::Matrix3d K, R;
+  Eigen::Vector3d t;
+};
+
+MertonCamera ReadP(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  cv::Mat P(3, 4, CV_64F);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c)
+      in >> P.at<double>(r, c);
+  cv::Mat K, R, C;
+  cv::decomposeProjectionMatrix(P, K, R, C);
+  MertonCamera m;
+  cv::cv2eigen(K, m.K);
+  cv::cv2eigen(R, m.R);
+  Eigen::Vector4d Ch;
+  cv::cv2eigen(C, Ch);
+  // K with a positive diagonal (a sign flip of a column of K is one of the rows of R).
+  for (int k = 0; k < 3; ++k)
+    if (m.K(k, k) < 0) {
+      m.K.col(k) *= -1;
+      m.R.row(k) *= -1;
+    }
+  if (m.R.determinant() < 0) m.R *= -1;  // P is defined up to sign.
+  m.K /= m.K(2, 2);
+  m.t = -m.R * (Ch.head<3>() / Ch(3));
+  return m;
+}
+
+TEST(ViewRender, MertonCameraAtView1sPose) {
+  SV_REQUIRE_REAL_DATA(data, "merton_college");
+  if (!render::testing::GlAvailable()) GTEST_SKIP() << "no GL context";
+  ::sv::testing::TempDir dir;
+  const auto scene_dir = dir / "merton";
+  const auto imported =
+      ::sv::testing::RunCli({"import", "vgg", data.string(), "--out", scene_dir.string()});
+  ASSERT_EQ(imported.exit_code, 0) << imported.err;
+  const Scene scene = LoadScene(scene_dir);
+  const ScenePrecomputation pre = PrecomputeScene(scene);
+  const CalibrationCache calibrations;
+  const MertonCamera c0 = ReadP(data / "2D" / "001.P");
+  const MertonCamera c1 = ReadP(data / "2D" / "002.P");
+  const MertonCamera c2 = ReadP(data / "2D" / "003.P");
+  const double unit = ((-c0.R.transpose() * c0.t) - (-c2.R.transpose() * c2.t)).norm();
+  std::printf("Merton true focal lengths: %.1f %.1f %.1f px\n", c0.K(0, 0), c1.K(0, 0), c2.K(0, 0));
+  ViewRequest r;
+  r.view = RelativeCamera(c0.R, c0.t, c1.R, c1.t, unit, 0, 2);
+  r.sources = std::vector<int>{0, 2};  // View 1 takes no part: not in the calibration either.
+  const Rendered out = RenderView(scene, pre, calibrations, r);
+  const auto& calib = *out.seeds.calibration;
+  std::printf("self-calibration of views 0 and 2: focal %.1f / %.1f px, RMS %.3f px\n",
+              calib.Find(0)->camera.focal_px, calib.Find(2)->camera.focal_px, calib.rms_px);
+  // Seeds against view 1's real corners.
+  const SceneView& v1 = scene.views[1];
+  std::vector<double> err;
+  for (const auto& s : out.seeds.document["seeds"])
+    if (const auto k = v1.FindPoint(s["id"].get<PointId>()))
+      err.push_back((Eigen::Vector2d(s["x"].get<double>(), s["y"].get<double>()) -
+                     Eigen::Vector2d(v1.points[*k].x, v1.points[*k].y))
+                        .norm());
+  ASSERT_GE(err.size(), 50u);
+  std::sort(err.begin(), err.end());
+  const double median = err[err.size() / 2];
+  const double p90 = err[err.size() * 9 / 10];
+  // Rendered against view 1's photograph over the hull of the seeds view 1 sees.
+  std::vector<Eigen::Vector2d> hull_points;
+  for (const auto& s : out.seeds.document["seeds"])
+    if (v1.FindPoint(s["id"].get<PointId>()))
+      hull_points.emplace_back(s["x"].get<double>(), s["y"].get<double>());
+  const eval::ImageScore score =
+      eval::ScoreImage(out.bgra, v1.pixels, eval::HullMask(hull_points, v1.width, v1.height));
+  std::printf(
+      "Merton view 1 from a camera at its true pose: seeds %.2f / %.2f px (median / p90) "
+      "from its %zu corners; %.2f dB over the hull (coverage %.1f%%), sources %s\n",
+      median, p90, err.size(), score.psnr_db, 100 * score.coverage,
+      nlohmann::json(out.seeds.sources).dump().c_str());
+  EXPECT_LE(median, 3.0);
+  EXPECT_GE(score.psnr_db, 21.0);
+}
+
+}  // namespace
+}  // namespace sv::views
