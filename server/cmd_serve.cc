@@ -88,6 +88,15 @@ void AddServeCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0.01, 10000.0));
   cmd->add_flag("--no-demo", *no_demo, "Do not create the demo scene in a new data directory");
+  cmd->add_option("--movie-limit", opts->service.movie.max_megapixels,
+                  "Refuse movies (POST /movie) above this many megapixels, frames x width x height "
+                  "(413)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 1e6));
+  cmd->add_option("--movie-max-frames", opts->service.movie.max_frames,
+                  "Refuse movies with more frames (413)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
 
   cmd->callback([opts, data, token, token_opt, gl, upload_limit, body_limit, max_mp, no_demo] {
     server::ServeOptions o = *opts;

@@ -23,3 +23,9 @@ sv_add_test(server_viewer_browser_test
   SOURCES viewer_browser_test.cc
   DEPS sv_server_testing
   TIMEOUT 120)
+
+# The view-specification routes (POST seeds and movie, render with "view") on the demo scene.
+sv_add_test(server_views_test
+  SOURCES view_routes_test.cc
+  DEPS sv_http sv_server_testing sv_movie opencv_imgcodecs
+  TIMEOUT 300)
