@@ -1,6 +1,7 @@
 #include "core/movie/mp4.h"
 
 #include <fstream>
+#include <mutex>
 #include <stdexcept>
 
 #include "core/util/error.h"
@@ -9,6 +10,7 @@ extern "C" {
 #include <libavcodec/avcodec.h>
 #include <libavformat/avformat.h>
 #include <libavutil/imgutils.h>
+#include <libavutil/log.h>
 #include <libavutil/opt.h>
 #include <libswscale/swscale.h>
 }
@@ -100,6 +102,12 @@ Mp4Writer::Mp4Writer(const std::filesystem::path& path, int width, int height,
     throw InputError("fps " + FormatValue(options.fps) + " is not in (0, 240]", "fps");
   if (options.crf < 0 || options.crf > 51)
     throw InputError("crf " + std::to_string(options.crf) + " is not in 0..51", "crf");
+  // libx264 and the muxer log their statistics at info level to stderr on every movie: a
+  // server's log and a progress bar would drown in them; errors still come through.
+  static std::once_flag quiet;
+  std::call_once(quiet, [] {
+    if (av_log_get_level() > AV_LOG_ERROR) av_log_set_level(AV_LOG_ERROR);
+  });
   Impl& m = *impl_;
   m.width = width;
   m.height = height;
