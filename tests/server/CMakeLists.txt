@@ -27,5 +27,5 @@ sv_add_test(server_viewer_browser_test
 # The view-specification routes (POST seeds and movie, render with "view") on the demo scene.
 sv_add_test(server_views_test
   SOURCES view_routes_test.cc
-  DEPS sv_http sv_server_testing sv_movie opencv_imgcodecs
+  DEPS sv_http sv_server_testing sv_movie sv_synth opencv_imgcodecs
   TIMEOUT 300)

@@ -6,11 +6,13 @@
 // queued; the scene summary carries the self-calibration.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <future>
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/movie/mp4.h"
+#include "core/synth/synth.h"
 #include "server/http/log.h"
 #include "server/http/service.h"
 #include "tests/server/server_testing.h"
@@ -94,14 +96,33 @@ const json kRectified = {{"width", 384},
 
 TEST(ViewRoutes, SummaryCarriesTheSelfCalibration) {
   Fixture f;
-  const Response r = f.Call("GET", "/v1/scenes/demo");
-  ASSERT_EQ(r.status, 200);
-  const json c = json::parse(r.body)["self_calibration"];
-  ASSERT_TRUE(c["ok"].get<bool>()) << c.dump();
-  ASSERT_EQ(c["views"].size(), 3u);
-  for (const auto& v : c["views"])  // The demo scene has no noise: the true 700 px.
-    EXPECT_NEAR(v["focal_px"].get<double>(), 700.0, 0.7) << c.dump();
-  EXPECT_LT(c["rms_px"].get<double>(), 0.01);
+  // The demo scene has no noise but carries T-junction marks (core/synth/tjunctions.h): points
+  // where an edge disappears behind another, matched like corners although they are not images
+  // of one 3-D point, so its reprojection RMS is not zero; its focal length is still the true
+  // 700 px. The same house without the marks: every point a 3-D point, RMS zero.
+  TempDir plain;
+  synth::SynthOptions o;
+  o.preset = synth::Preset::kHouseOccluded;
+  synth::WriteSynthScene(synth::Synthesize(o), plain.path());
+  const Response put =
+      f.Call("PUT", "/v1/scenes/plain", ::sv::testing::TarOfDirectory(plain.path()),
+             {{"content-type", "application/x-tar"}});
+  ASSERT_EQ(put.status, 201) << put.body;
+  for (const std::string name : {"demo", "plain"}) {
+    SCOPED_TRACE(name);
+    const Response r = f.Call("GET", "/v1/scenes/" + name);
+    ASSERT_EQ(r.status, 200);
+    const json c = json::parse(r.body)["self_calibration"];
+    ASSERT_TRUE(c["ok"].get<bool>()) << c.dump();
+    ASSERT_EQ(c["views"].size(), 3u);
+    for (const auto& v : c["views"])
+      EXPECT_NEAR(v["focal_px"].get<double>(), 700.0, 0.7) << c.dump();
+    std::printf("%s: self-calibration RMS %.3f px, %d outliers dropped\n", name.c_str(),
+                c["rms_px"].get<double>(), c["outliers"].get<int>());
+    if (name == "plain") {
+      EXPECT_LT(c["rms_px"].get<double>(), 0.01);
+    }
+  }
 }
 
 TEST(ViewRoutes, SeedsAnswerRendersAsItIs) {
@@ -161,7 +182,8 @@ TEST(ViewRoutes, UnknownFieldsAre400NamingTheField) {
   body = kRectified;
   body["view"]["between"] = {0, 7};
   ExpectError(f.Post("seeds", body), 422, "geometry_refused", "view.between[1]");
-  body = {{"view", {{"camera", {{"relative_to", 0}, {"rotation", {{1, 0, 0}, {0, 1, 0}, {0, 0, -1}}}}}}}};
+  body = {{"view",
+           {{"camera", {{"relative_to", 0}, {"rotation", {{1, 0, 0}, {0, 1, 0}, {0, 0, -1}}}}}}}};
   ExpectError(f.Post("seeds", body), 400, "invalid_input", "view.camera.rotation");
   // Looking away from the scene: no points in front of the camera.
   body = {{"view",
@@ -170,14 +192,14 @@ TEST(ViewRoutes, UnknownFieldsAre400NamingTheField) {
 }
 
 json Movie(int width, int height, double fps, double seconds) {
-  return {{"width", width},
-          {"height", height},
-          {"fps", fps},
-          {"keyframes",
-           {{{"time", 0}, {"view", {{"between", {0, 1}}, {"t", 0}, {"method", "rectified"}}}},
-            {{"time", seconds / 2},
-             {"view", {{"between", {0, 1}}, {"t", 1}, {"method", "rectified"}}}},
-            {{"time", seconds}, {"view", {{"orbit", {{"from", 1}, {"azimuth_deg", 6}}}}}}}}};
+  return {
+      {"width", width},
+      {"height", height},
+      {"fps", fps},
+      {"keyframes",
+       {{{"time", 0}, {"view", {{"between", {0, 1}}, {"t", 0}, {"method", "rectified"}}}},
+        {{"time", seconds / 2}, {"view", {{"between", {0, 1}}, {"t", 1}, {"method", "rectified"}}}},
+        {{"time", seconds}, {"view", {{"orbit", {{"from", 1}, {"azimuth_deg", 6}}}}}}}}};
 }
 
 TEST(ViewRoutes, MovieIsAnMp4WithTheFramesAsked) {
@@ -191,9 +213,7 @@ TEST(ViewRoutes, MovieIsAnMp4WithTheFramesAsked) {
   EXPECT_EQ(r.content_type, "video/mp4");
   EXPECT_EQ(HeaderOf(r, "X-Sparseview-Frames"), "9");
   TempDir dir;
-  {
-    std::ofstream(dir / "m.mp4", std::ios::binary) << r.body;
-  }
+  { std::ofstream(dir / "m.mp4", std::ios::binary) << r.body; }
   const movie::VideoInfo info = movie::ProbeVideo(dir / "m.mp4");
   EXPECT_EQ(info.frames, 9);
   EXPECT_EQ(info.width, 192);
