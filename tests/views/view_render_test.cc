@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -98,6 +99,21 @@ TEST(ViewRender, CameraAtASyntheticViewsTruePoseRendersIt) {
         "sources %s, focal %.1f px)\n",
         name, s.psnr_db, 100 * s.coverage, int(out.seeds.document["seeds"].size()),
         nlohmann::json(out.seeds.sources).dump().c_str(), out.seeds.camera->focal_px);
+    // The same view from the generator's own seeds (every point it exports, same sources):
+    // what the pipeline makes of exact seeds, to tell the view's seeds from the renderer.
+    nlohmann::json truth = synth::SeedsToJson(*novel);
+    truth["sources"] = out.seeds.sources;
+    const NovelViewPlan plan = PlanNovelView(scene, pre, truth, {}, "truth");
+    auto group = render::GlShareGroup::Create();
+    const auto textures = render::SceneTextures::Upload(group, scene);
+    auto context = group->CreateContext();
+    render::Renderer renderer(*context);
+    NovelViewOutputOptions no;
+    no.encode_image = false;
+    const cv::Mat from_truth = RenderNovelView(renderer, *textures, plan, no).bgra;
+    const eval::ImageScore st = eval::ScoreImage(from_truth, novel->render.image, hull);
+    std::printf("  the same view from the generator's seeds: %.2f dB over the same hull\n",
+                st.psnr_db);
     EXPECT_GE(s.psnr_db, 30.0);
     EXPECT_GE(s.coverage, 0.99);
   }
@@ -148,7 +164,10 @@ TEST(ViewRender, MertonCameraAtView1sPose) {
   const MertonCamera c1 = ReadP(data / "2D" / "002.P");
   const MertonCamera c2 = ReadP(data / "2D" / "003.P");
   const double unit = ((-c0.R.transpose() * c0.t) - (-c2.R.transpose() * c2.t)).norm();
-  std::printf("Merton true focal lengths: %.1f %.1f %.1f px\n", c0.K(0, 0), c1.K(0, 0), c2.K(0, 0));
+  for (const MertonCamera* c : {&c0, &c1, &c2})  // The self-calibration's model: pp at the centre.
+    std::printf("Merton true K: fx %.1f fy %.1f skew %.2f pp (%.1f, %.1f), image %dx%d\n",
+                c->K(0, 0), c->K(1, 1), c->K(0, 1), c->K(0, 2), c->K(1, 2), scene.views[0].width,
+                scene.views[0].height);
   ViewRequest r;
   r.view = RelativeCamera(c0.R, c0.t, c1.R, c1.t, unit, 0, 2);
   r.sources = std::vector<int>{0, 2};  // View 1 takes no part: not in the calibration either.
@@ -156,6 +175,36 @@ TEST(ViewRender, MertonCameraAtView1sPose) {
   const auto& calib = *out.seeds.calibration;
   std::printf("self-calibration of views 0 and 2: focal %.1f / %.1f px, RMS %.3f px\n",
               calib.Find(0)->camera.focal_px, calib.Find(2)->camera.focal_px, calib.rms_px);
+  // How far the self-calibrated poses are from the true ones (rotation angle, direction of the
+  // centre relative to view 0), among views 0 and 2 and among all three.
+  auto rel = [](const Eigen::Matrix3d& Ra, const Eigen::Vector3d& ta, const Eigen::Matrix3d& Rb,
+                const Eigen::Vector3d& tb) {
+    const Eigen::Matrix3d R = Rb * Ra.transpose();
+    return std::make_pair(R, Eigen::Vector3d(tb - R * ta));
+  };
+  auto angle_deg = [](const Eigen::Matrix3d& R) {
+    return std::acos(std::clamp((R.trace() - 1) / 2, -1.0, 1.0)) * 180 / M_PI;
+  };
+  auto pose_error = [&](const SelfCalibration& c, int k, const MertonCamera& ck) {
+    const auto& a = c.Find(0)->camera;
+    const auto& b = c.Find(k)->camera;
+    const auto [Re, te] = rel(a.R, a.t, b.R, b.t);
+    const auto [Rt, tt] = rel(c0.R, c0.t, ck.R, ck.t);
+    std::printf(
+        "  view %d relative to view 0: rotation off by %.2f deg (true %.2f deg), translation "
+        "direction off by %.2f deg, focal %.1f px (true %.1f)\n",
+        k, angle_deg(Re * Rt.transpose()), angle_deg(Rt),
+        std::acos(std::clamp(te.normalized().dot(tt.normalized()), -1.0, 1.0)) * 180 / M_PI,
+        b.focal_px, ck.K(0, 0));
+  };
+  std::printf("self-calibration among views 0 and 2 against the true cameras:\n");
+  pose_error(calib, 2, c2);
+  const auto all = calibrations.Get(scene, pre.geometry, {});
+  if (all->ok) {
+    std::printf("self-calibration among all three views (RMS %.3f px):\n", all->rms_px);
+    pose_error(*all, 1, c1);
+    pose_error(*all, 2, c2);
+  }
   // Seeds against view 1's real corners.
   const SceneView& v1 = scene.views[1];
   std::vector<double> err;
