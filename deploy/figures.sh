@@ -8,7 +8,9 @@
 #    the error, unmasked);
 #  * Merton College I (when $SPARSEVIEW_DATA or ../shared/data has it): view 1 from views 0 and
 #    2 with half of the shared points as seeds, written to build/figures/ only: renders of the
-#    real photographs are derived from the data and stay out of the repository.
+#    real photographs are derived from the data and stay out of the repository;
+#  * views without seed points (view specifications): a rectified and a direct sequence between
+#    views 0 and 1 of the demo scene and an extrapolated view past view 1.
 # Usage: bash deploy/figures.sh   (after deploy/build.sh)
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -29,6 +31,17 @@ $sv render "$work/demo" --seeds "$seeds" --out "$out/demo_overlay.jpg" --backgro
 rm -rf "$work/demo_eval"
 $sv eval "$work/demo" --out "$work/demo_eval" --panel-width 300
 cp "$work/demo_eval/contact_sheet.png" "$out/demo_loo.png"
+# Views without seeds (core/views, proto/view.schema.json) on the demo scene, 384x288: the pair
+# (0, 1) at t = 0, 0.25, 0.5, 0.75, 1 by view morphing (rectified) and by direct interpolation,
+# and views extrapolated past view 1 (t = 1.5, both methods).
+for method in rectified direct; do
+  for t in 0 0.25 0.5 0.75 1 1.5; do
+    printf '{"width": 384, "height": 288, "view": {"between": [0, 1], "t": %s, "method": "%s"}}\n' \
+      "$t" "$method" >"$work/view_${method}_$t.json"
+    $sv render "$work/demo" --view-spec "$work/view_${method}_$t.json" --background 255,255,255 \
+      --out "$out/views_${method}_$t.jpg" --report "$work/views_${method}_$t.report.json"
+  done
+done
 data=${SPARSEVIEW_DATA:-$root/../shared/data}
 if [ -d "$data/merton_college" ]; then
   # As imported: a request densifies among the views it uses (view 1, rendered, takes no part).
