@@ -22,6 +22,12 @@ info:
     --upload-limit (PUT, default 256 MiB), --header-limit (16 KiB), --read-timeout (15 s),
     --request-timeout (30 s), --upload-timeout (600 s), --render-queue (32 waiting renders),
     --upload-queue (4 waiting uploads). A full queue answers 503 with Retry-After at once.
+
+    Replicas: several servers may share one data directory (README, "Deploy"); every response
+    carries X-Sparseview-Replica, the name of the replica that answered (--replica-name,
+    $SPARSEVIEW_REPLICA, else the host name). A scene PUT or deleted on one replica is served by
+    the others within about --sync-interval (0.5 s); a load balancer that hashes the path segment
+    after /v1/scenes/ keeps each scene on one replica (deploy/nginx/sparseview.conf).
 x-sparseview-any-route-statuses: [404, 405, 408, 413, 431, 500]
 servers:
   - url: http://127.0.0.1:8080
@@ -118,7 +124,7 @@ paths:
     get:
       operationId: metrics
       summary: Prometheus metrics (text exposition 0.0.4)
-      description: Requests by route, method and status; request latency histograms by route; render stage histograms (the Server-Timing stages); scenes stored and loaded; scene memory and its budget; queue depth, busy workers, capacity and rejections per queue; connections; accept errors; timeouts.
+      description: Requests by route, method and status; request latency histograms by route; render stage histograms (the Server-Timing stages); scenes stored and loaded; scene memory and its budget; queue depth, busy workers, capacity and rejections per queue; sparseview_renders_in_flight (renders and transfers running or waiting: what the HorizontalPodAutoscaler of deploy/k8s scales on); sparseview_store_syncs_total (re-reads of a store shared with other replicas); connections; accept errors; timeouts.
       responses:
         '200':
           description: The metrics.

@@ -88,6 +88,14 @@ void AddServeCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0.01, 10000.0));
   cmd->add_flag("--no-demo", *no_demo, "Do not create the demo scene in a new data directory");
+  cmd->add_option("--replica-name", opts->replica_name,
+                  "Name of this replica in the X-Sparseview-Replica header and the logs "
+                  "(default: $SPARSEVIEW_REPLICA, else the host name)");
+  cmd->add_option("--sync-interval", opts->sync_interval_s,
+                  "Seconds between looks for other replicas' changes to a shared --data "
+                  "directory (inotify answers sooner where the file system has it)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 60.0));
 
   cmd->callback([opts, data, token, token_opt, gl, upload_limit, body_limit, max_mp, no_demo] {
     server::ServeOptions o = *opts;
@@ -112,6 +120,10 @@ void AddServeCommand(CLI::App& app) {
     o.service.json_body_limit = *body_limit;
     o.max_image_pixels = static_cast<long long>(*max_mp * 1e6);
     o.demo = !*no_demo;
+    if (o.replica_name.empty()) {
+      const char* env = std::getenv("SPARSEVIEW_REPLICA");
+      o.replica_name = env ? env : "";
+    }
     server::RunServe(o);
   });
 }

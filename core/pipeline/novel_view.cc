@@ -246,6 +246,8 @@ std::size_t SourceMeshCache::Bytes() const {
   std::size_t bytes = 0;
   for (const auto& [k, m] : cache_)
     bytes += m->Bytes();
+  for (const cv::Mat& g : grey_)  // Views with one channel share their pixels instead.
+    if (!g.empty() && g.u && g.u->refcount == 1) bytes += g.total() * g.elemSize();
   return bytes;
 }
 
@@ -297,6 +299,22 @@ std::shared_ptr<const SceneSubset> SceneSubsetCache::Get(const Scene& scene,
 std::size_t SceneSubsetCache::size() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return cache_.size();
+}
+
+std::size_t SceneSubsetCache::Bytes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::size_t bytes = 0;
+  for (const auto& s : cache_) {
+    bytes += sizeof(SceneSubset) + (s->meshes ? s->meshes->Bytes() : 0);
+    for (const SceneView& v : s->scene.views)
+      bytes += sizeof(SceneView) + v.points.size() * sizeof(ViewPoint) +
+               v.edges.size() * sizeof(ViewEdge);
+    for (const PairGeometry& p : s->geometry.pairs)
+      bytes += sizeof(PairGeometry) + p.points.size() * sizeof(PairPoint) +
+               p.X.size() * sizeof(Eigen::Vector4d) +
+               p.X_covariance.size() * sizeof(Eigen::Matrix4d);
+  }
+  return bytes;
 }
 
 ScenePrecomputation PrecomputeScene(const Scene& scene, const PrecomputeOptions& options) {

@@ -116,6 +116,9 @@ class SceneSubsetCache {
   // nullptr when fewer than two of `views` have decoded images (nothing to match).
   std::shared_ptr<const SceneSubset> Get(const Scene& scene, std::vector<int> views) const;
   std::size_t size() const;
+  // What the subsets hold beyond the scene they share images with (points, pair geometry,
+  // meshes): the server counts it against its memory budget.
+  std::size_t Bytes() const;
 
  private:
   PrecomputeOptions options_;

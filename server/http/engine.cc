@@ -61,6 +61,7 @@ std::size_t PrecomputationBytes(const ScenePrecomputation& pre) {
     bytes += sizeof(PairGeometry) + p.points.size() * sizeof(PairPoint) +
              p.X.size() * sizeof(Eigen::Vector4d) + p.X_covariance.size() * sizeof(Eigen::Matrix4d);
   bytes += pre.meshes->Bytes();
+  if (pre.subsets) bytes += pre.subsets->Bytes();
   return bytes;
 }
 
@@ -187,6 +188,13 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
   loaded->scene = std::move(scene);
   loaded->engine = std::move(state);
   return loaded;
+}
+
+MemoryEstimate Engine::Measure(const LoadedScene& scene) const {
+  MemoryEstimate m;
+  m.cpu_bytes = CpuBytes(scene.scene) + (scene.engine ? PrecomputationBytes(scene.engine->pre) : 0);
+  m.gpu_bytes = scene.engine && scene.engine->textures ? scene.engine->textures->gl_bytes() : 0;
+  return m;
 }
 
 nlohmann::json Engine::Transfer(const LoadedScene& scene, const nlohmann::json& seeds) const {

@@ -104,6 +104,10 @@ class Engine {
   // Everything computed once per scene at load (pair geometry, tessellations, textures) and the
   // memory estimate. Throws GeometryError for a scene the geometry refuses (HTTP 422 on PUT).
   std::shared_ptr<const LoadedScene> Prepare(Scene scene) const;
+  // The memory `scene` holds now: what Prepare counted plus what requests have added since (the
+  // meshes of new sets of source views, densified subsets, photo-consistency's grey images). The
+  // store re-counts a scene with it after every request, so the budget bounds what is really held.
+  MemoryEstimate Measure(const LoadedScene& scene) const;
 
   // POST /transfer: `seeds` is the seeds document ({"width","height","seeds",["sources"]}); returns
   // the transfer report. Throws InputError (400), GeometryError (422), EngineUnavailable (503).

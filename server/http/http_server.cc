@@ -364,6 +364,9 @@ class Session : public std::enable_shared_from_this<Session> {
     res->result(static_cast<unsigned>(r.status));
     res->reason(StatusReason(r.status));
     res->set(http::field::server, "sparseview/0.1");
+    // Every response, the server's own refusals (408, 431, ...) included: which replica answered.
+    if (!server_.service.options().replica.empty())
+      res->set("X-Sparseview-Replica", server_.service.options().replica);
     if (!r.content_type.empty()) res->set(http::field::content_type, r.content_type);
     for (const auto& [k, v] : r.headers)
       res->insert(k, v);

@@ -1,7 +1,12 @@
 #include "server/http/scene_store.h"
 
 #include <fcntl.h>
+#include <malloc.h>
+#include <poll.h>
+#include <sys/eventfd.h>
 #include <sys/file.h>
+#include <sys/inotify.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -48,29 +53,100 @@ bool IsValidSceneName(const std::string& name) {
   return true;
 }
 
-SceneVersion::SceneVersion(std::string name, fs::path dir, Scene meta)
-    : name_(std::move(name)), dir_(std::move(dir)), meta_(std::move(meta)) {}
+SceneVersion::SceneVersion(std::string name, fs::path dir, Scene meta, int ref_fd)
+    : name_(std::move(name)), dir_(std::move(dir)), meta_(std::move(meta)), ref_fd_(ref_fd) {}
 
 SceneVersion::~SceneVersion() {
-  // The last request using a superseded version is done: its directory is garbage now (and
-  // start-up would remove it anyway, since no link points to it).
-  if (obsolete_.load()) {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
+  if (ref_fd_ >= 0) ::close(ref_fd_);  // This process no longer uses the version.
+  // The last request using a superseded version is done: its directory is garbage now unless
+  // another replica still uses it (then that replica removes it when it lets go).
+  if (obsolete_.load()) TryCollectVersion(dir_);
+}
+
+namespace {
+
+// Opens (creating with O_CREAT) and flocks `path`; -1 when `nonblocking` and someone else holds
+// a conflicting lock. Throws on other errors.
+int LockFile(const fs::path& path, int how, bool create = true) {
+  const int fd = ::open(path.c_str(), O_RDWR | O_CLOEXEC | (create ? O_CREAT : 0), 0644);
+  if (fd < 0) {
+    if (!create && errno == ENOENT) return -1;
+    throw std::runtime_error("cannot open " + path.string() + ": " + Errno());
   }
+  while (::flock(fd, how) != 0) {
+    if (errno == EINTR) continue;
+    const int e = errno;
+    ::close(fd);
+    if (e == EWOULDBLOCK) return -1;
+    throw std::runtime_error("cannot lock " + path.string() + ": " + std::strerror(e));
+  }
+  return fd;
+}
+
+// True when `fd` is still the file at `path` (not unlinked and recreated by someone who removed
+// the lock file while we waited for it).
+bool StillAt(int fd, const fs::path& path) {
+  struct stat a {
+  }, b{};
+  return ::fstat(fd, &a) == 0 && ::stat(path.c_str(), &b) == 0 && a.st_ino == b.st_ino &&
+         a.st_dev == b.st_dev;
+}
+
+struct FdLock {
+  int fd = -1;
+  ~FdLock() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+fs::path RefPath(const fs::path& version_dir) {
+  return version_dir.parent_path() / (version_dir.filename().string() + ".ref");
+}
+
+}  // namespace
+
+bool TryCollectVersion(const fs::path& version_dir) {
+  const fs::path ref = RefPath(version_dir);
+  int fd = -1;
+  try {
+    fd = LockFile(ref, LOCK_EX | LOCK_NB);
+  } catch (const std::exception&) {
+    return false;
+  }
+  if (fd < 0) return false;  // A replica still uses it.
+  FdLock hold{fd};
+  if (!StillAt(fd, ref)) return false;
+  std::error_code ec;
+  fs::remove_all(version_dir, ec);
+  if (ec) return false;
+  ::unlink(ref.c_str());
+  return true;
 }
 
 SceneStore::SceneStore(SceneStoreOptions options, PrepareFn prepare, Logger& log)
     : options_(std::move(options)), prepare_(std::move(prepare)), log_(log) {
   scenes_dir_ = options_.data_dir / "scenes";
   versions_dir_ = options_.data_dir / "versions";
-  tmp_dir_ = options_.data_dir / "tmp";
+  tmp_root_ = options_.data_dir / "tmp";
+  locks_dir_ = options_.data_dir / "locks";
 }
 
 SceneStore::~SceneStore() {
+  if (sync_thread_.joinable()) {
+    const std::uint64_t one = 1;
+    (void)!::write(wake_fd_, &one, sizeof one);
+    sync_thread_.join();
+  }
+  if (wake_fd_ >= 0) ::close(wake_fd_);
   {
     std::lock_guard<std::mutex> lock(mutex_);
     scenes_.clear();
+  }
+  if (!tmp_dir_.empty() && tmp_lock_fd_ >= 0) {
+    std::error_code ec;
+    fs::remove_all(tmp_dir_, ec);
+    ::unlink((tmp_dir_.string() + ".lock").c_str());
+    ::close(tmp_lock_fd_);
   }
   if (lock_fd_ >= 0) ::close(lock_fd_);
 }
@@ -83,67 +159,132 @@ void SceneStore::Open() {
   const fs::path& data = options_.data_dir;
   fs::create_directories(data);
   const fs::path lock_path = data / ".lock";
-  lock_fd_ = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (lock_fd_ < 0) throw std::runtime_error("cannot open " + lock_path.string() + ": " + Errno());
-  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0)
+  lock_fd_ = LockFile(lock_path, LOCK_SH | LOCK_NB);
+  if (lock_fd_ < 0)
     throw std::runtime_error("data directory " + data.string() +
-                             " is in use by another sparseview server (" + lock_path.string() +
-                             " is locked)");
-  first_start_ = !fs::exists(data / "store.json");
-  for (const fs::path& d : {scenes_dir_, versions_dir_, tmp_dir_})
+                             " is in use by an older sparseview server that does not share it (" +
+                             lock_path.string() + " is locked exclusively)");
+  for (const fs::path& d : {scenes_dir_, versions_dir_, tmp_root_, locks_dir_})
     fs::create_directories(d);
 
-  // Leftovers of uploads interrupted by a crash.
-  for (const auto& e : fs::directory_iterator(tmp_dir_)) {
+  // Leftovers of dead replicas (crashed during an upload): their tmp/<replica>.lock is free.
+  for (const auto& e : fs::directory_iterator(tmp_root_)) {
+    const fs::path p = e.path();
     std::error_code ec;
-    fs::remove_all(e.path(), ec);
+    if (p.extension() == ".lock") {
+      const int fd = LockFile(p, LOCK_EX | LOCK_NB);
+      if (fd < 0) continue;  // A live replica's.
+      FdLock hold{fd};
+      fs::remove_all(p.parent_path() / p.stem(), ec);
+      ::unlink(p.c_str());
+    } else if (!fs::exists(p.string() + ".lock", ec)) {
+      fs::remove_all(p, ec);  // Older layout: uploads directly in tmp/.
+    }
   }
-  // Versions no link points to: superseded, or renamed into place just before a crash.
-  std::set<std::string> referenced;
-  for (const auto& e : fs::directory_iterator(scenes_dir_)) {
-    std::error_code ec;
-    if (e.is_symlink(ec)) referenced.insert(fs::read_symlink(e.path(), ec).filename().string());
-  }
-  for (const auto& e : fs::directory_iterator(versions_dir_)) {
-    if (referenced.count(e.path().filename().string())) continue;
-    std::error_code ec;
-    fs::remove_all(e.path(), ec);
-    log_.Info("removed unreferenced scene version", {{"path", e.path().string()}});
-  }
-  SyncDirectory(tmp_dir_);
+  const std::string me = "replica-" + std::to_string(::getpid()) + "-" + UniqueId();
+  tmp_dir_ = tmp_root_ / me;
+  tmp_lock_fd_ = LockFile(tmp_root_ / (me + ".lock"), LOCK_EX);
+  fs::create_directories(tmp_dir_);
+  Sweep();
+  SyncDirectory(tmp_root_);
   SyncDirectory(versions_dir_);
 }
 
-void SceneStore::LoadAll() {
-  const fs::path& data = options_.data_dir;
-  if (first_start_) {
-    if (options_.demo_on_first_start && options_.write_demo) {
-      const fs::path staging = NewTempPath("demo");
-      try {
-        fs::create_directories(staging);
-        if (options_.write_demo(staging)) {
-          Commit("demo", staging);
-          log_.Info("created the demo scene", {{"scene", "demo"}});
-        } else {
-          log_.Warn("this build cannot generate the demo scene (core/synth not built in)");
-        }
-      } catch (const std::exception& e) {
-        log_.Error("demo scene failed", {{"error", e.what()}});
+void SceneStore::Sweep() {
+  std::set<std::string> linked;
+  for (const auto& e : fs::directory_iterator(scenes_dir_)) {
+    std::error_code ec;
+    if (e.is_symlink(ec)) linked.insert(fs::read_symlink(e.path(), ec).filename().string());
+  }
+  for (const auto& e : fs::directory_iterator(versions_dir_)) {
+    const fs::path p = e.path();
+    const bool ref = p.extension() == ".ref";
+    const fs::path dir = ref ? p.parent_path() / p.stem() : p;
+    if (linked.count(dir.filename().string())) {
+      if (!ref && !fs::exists(RefPath(dir))) {
+        // A store written before replicas shared it: give the version its .ref.
+        const int fd = LockFile(RefPath(dir), LOCK_SH);
+        ::close(fd);
       }
-      std::error_code ec;
-      fs::remove_all(staging, ec);
+      continue;
     }
-    WriteFileAtomic(
-        data / "store.json",
-        nlohmann::json{{"format", "sparseview-store"}, {"version", 1}, {"created", NowRfc3339()}}
-                .dump(1) +
-            "\n");
+    std::error_code ec;
+    if (ref && fs::exists(dir, ec)) continue;  // Handled with its directory.
+    if (TryCollectVersion(dir) && !ref)
+      log_.Info("removed unreferenced scene version", {{"path", dir.string()}});
+  }
+}
+
+void SceneStore::InitializeOnce() {
+  const fs::path& data = options_.data_dir;
+  FdLock init{LockFile(locks_dir_ / "store.lock", LOCK_EX)};
+  if (fs::exists(data / "store.json")) return;  // Another replica, or an earlier start, did it.
+  if (options_.demo_on_first_start && options_.write_demo) {
+    const fs::path staging = NewTempPath("demo");
+    try {
+      fs::create_directories(staging);
+      if (options_.write_demo(staging)) {
+        Commit("demo", staging);
+        log_.Info("created the demo scene", {{"scene", "demo"}});
+      } else {
+        log_.Warn("this build cannot generate the demo scene (core/synth not built in)");
+      }
+    } catch (const std::exception& e) {
+      log_.Error("demo scene failed", {{"error", e.what()}});
+    }
+    std::error_code ec;
+    fs::remove_all(staging, ec);
+  }
+  WriteFileAtomic(
+      data / "store.json",
+      nlohmann::json{{"format", "sparseview-store"}, {"version", 1}, {"created", NowRfc3339()}}
+              .dump(1) +
+          "\n");
+}
+
+void SceneStore::LoadAll() {
+  InitializeOnce();
+  {
+    std::lock_guard<std::mutex> g(generation_mutex_);
+    generation_seen_ = ReadGeneration();  // Changes from here on are the sync thread's.
   }
   LoadAllAtStart();
   opened_ = true;
 }
 
+std::string SceneStore::LinkedVersion(const std::string& name) const {
+  const fs::path entry = scenes_dir_ / name;
+  std::error_code ec;
+  const auto st = fs::symlink_status(entry, ec);
+  if (ec || !fs::exists(st)) return "";
+  if (!fs::is_symlink(st))
+    throw std::runtime_error("not a link into versions/ (the store publishes scenes as links)");
+  const fs::path target = fs::read_symlink(entry, ec);
+  if (ec) return "";  // Removed meanwhile.
+  if (target.parent_path() != fs::path("../versions") || !IsValidSceneName(name))
+    throw std::runtime_error("its link does not point to a version directory (" + target.string() +
+                             ")");
+  return target.filename().string();
+}
+
+SceneSnapshot SceneStore::OpenVersion(const std::string& name, const std::string& id) {
+  const fs::path dir = versions_dir_ / id;
+  // The writer created the .ref before publishing; without it the version was collected.
+  const int fd = LockFile(RefPath(dir), LOCK_SH, /*create=*/false);
+  if (fd < 0) return nullptr;
+  FdLock hold{fd};
+  std::error_code ec;
+  if (!StillAt(fd, RefPath(dir)) || !fs::is_directory(dir, ec)) return nullptr;
+  LoadSceneOptions meta_only = options_.load;
+  meta_only.decode_images = false;
+  Scene meta = LoadScene(dir, meta_only);
+  meta.dir = dir;
+  hold.fd = -1;
+  return std::make_shared<SceneVersion>(name, dir, std::move(meta), fd);
+}
+
 void SceneStore::LoadAllAtStart() {
+  std::lock_guard<std::recursive_mutex> commit(commit_mutex_);
   std::vector<fs::path> entries;
   for (const auto& e : fs::directory_iterator(scenes_dir_))
     entries.push_back(e.path());
@@ -158,30 +299,30 @@ void SceneStore::LoadAllAtStart() {
       std::lock_guard<std::mutex> lock(mutex_);
       if (scenes_.count(name)) continue;  // The demo, committed above.
     }
-    std::error_code ec;
-    if (!fs::is_symlink(fs::symlink_status(entry, ec))) {
-      log_.Error("scene skipped: not a link into versions/ (the store publishes scenes as links)",
-                 {{"scene", name}, {"path", entry.string()}});
-      continue;
-    }
-    const fs::path target = fs::read_symlink(entry, ec);
-    const fs::path dir = versions_dir_ / target.filename();
-    if (ec || target.parent_path() != fs::path("../versions") || !fs::is_directory(dir, ec)) {
-      log_.Error("scene skipped: its link does not point to a version directory",
-                 {{"scene", name}, {"target", target.string()}});
-      continue;
-    }
     const auto t0 = std::chrono::steady_clock::now();
     try {
-      Prepared p = LoadDir(dir, dir);
-      auto v = std::make_shared<SceneVersion>(name, dir, std::move(p.meta));
+      const std::string id = LinkedVersion(name);
+      if (id.empty()) continue;  // Removed meanwhile by another replica.
+      SceneSnapshot v = OpenVersion(name, id);
+      if (!v) continue;
+      bool room = false;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        room = loaded_bytes_ < options_.max_memory_bytes;
+      }
+      // Fully loaded while the budget has room; beyond it, only the metadata (validated at
+      // publish; the pixels load on first use).
+      std::shared_ptr<const LoadedScene> loaded;
+      if (room) loaded = LoadDir(v->dir(), v->dir()).loaded;
       std::lock_guard<std::mutex> lock(mutex_);
       scenes_[name] = v;
-      ++loads_;
-      SetLoadedLocked(*v, std::move(p.loaded));
-      EvictLocked(v.get());
+      if (loaded) {
+        ++loads_;
+        SetLoadedLocked(*v, std::move(loaded));
+        EvictLocked(v.get());
+      }
       log_.Info(
-          "scene loaded",
+          loaded ? "scene loaded" : "scene indexed (loads on first use)",
           {{"scene", name},
            {"views", v->meta().views.size()},
            {"memory_bytes", v->memory_.total()},
@@ -215,7 +356,18 @@ std::vector<SceneSnapshot> SceneStore::List() const {
   return out;
 }
 
-SceneSnapshot SceneStore::Find(const std::string& name) const {
+SceneSnapshot SceneStore::Find(const std::string& name) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = scenes_.find(name);
+    if (it != scenes_.end()) return it->second;
+  }
+  // Not known here: another replica may have published it since the last sync.
+  if (!opened_ || !IsValidSceneName(name)) return nullptr;
+  std::error_code ec;
+  if (!fs::is_symlink(fs::symlink_status(scenes_dir_ / name, ec))) return nullptr;
+  std::lock_guard<std::recursive_mutex> commit(commit_mutex_);
+  SyncNameLocked(name);
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = scenes_.find(name);
   return it == scenes_.end() ? nullptr : it->second;
@@ -270,6 +422,16 @@ std::shared_ptr<const LoadedScene> SceneStore::Acquire(const SceneSnapshot& v) {
   return p.loaded;
 }
 
+void SceneStore::Remeasure(const SceneSnapshot& v, const LoadedScene* loaded,
+                           MemoryEstimate memory) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!loaded || v->loaded_.get() != loaded || v->obsolete_) return;
+  if (memory.total() == v->memory_.total()) return;
+  loaded_bytes_ = loaded_bytes_ - v->memory_.total() + memory.total();
+  v->memory_ = memory;
+  EvictLocked(v.get());
+}
+
 void SceneStore::SetLoadedLocked(SceneVersion& v, std::shared_ptr<const LoadedScene> loaded) {
   v.memory_ = loaded->memory;
   v.engine_summary_ = loaded->engine_summary;
@@ -292,6 +454,7 @@ void SceneStore::EvictLocked(const SceneVersion* keep) {
     loaded_bytes_ -= victim->memory_.total();
     victim->loaded_.reset();  // Requests holding it keep their snapshot.
     ++evictions_;
+    ++released_;
     log_.Info("scene evicted", {{"scene", victim->name()},
                                 {"memory_bytes", loaded_bytes_},
                                 {"budget_bytes", options_.max_memory_bytes}});
@@ -313,6 +476,26 @@ SceneStore::PutResult SceneStore::Put(const std::string& name, std::istream& tar
   }
 }
 
+void SceneStore::ReplaceLocked(const std::string& name, SceneSnapshot v, SceneSnapshot* old) {
+  auto it = scenes_.find(name);
+  if (it != scenes_.end()) {
+    *old = it->second;
+    (*old)->obsolete_ = true;
+    if ((*old)->loaded_) {
+      loaded_bytes_ -= (*old)->memory_.total();
+      (*old)->loaded_.reset();
+      ++released_;
+    }
+    if (v) {
+      it->second = std::move(v);
+    } else {
+      scenes_.erase(it);
+    }
+  } else if (v) {
+    scenes_[name] = std::move(v);
+  }
+}
+
 SceneStore::PutResult SceneStore::Commit(const std::string& name, const fs::path& staging) {
   if (!IsValidSceneName(name)) throw InputError("invalid scene name \"" + name + "\"", "name");
   const fs::path final_dir = versions_dir_ / (name + "." + UniqueId());
@@ -320,12 +503,27 @@ SceneStore::PutResult SceneStore::Commit(const std::string& name, const fs::path
 
   SceneSnapshot old;  // Destroyed after the locks below: may remove a directory.
   PutResult result;
-  std::lock_guard<std::mutex> commit(commit_mutex_);
-  if (::rename(staging.c_str(), final_dir.c_str()) != 0)
+  std::lock_guard<std::recursive_mutex> commit(commit_mutex_);
+  // Our hold on the new version exists before its directory does, so that no replica's sweep
+  // takes it for garbage between the rename and the link.
+  FdLock ref{::open(RefPath(final_dir).c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0644)};
+  if (ref.fd < 0 || ::flock(ref.fd, LOCK_SH) != 0)
+    throw std::runtime_error("cannot create " + RefPath(final_dir).string() + ": " + Errno());
+  FdLock scene_lock{LockFile(locks_dir_ / (name + ".lock"), LOCK_EX)};
+  if (::rename(staging.c_str(), final_dir.c_str()) != 0) {
+    const std::string err = Errno();
+    ::unlink(RefPath(final_dir).c_str());
     throw std::runtime_error("cannot rename " + staging.string() + " to " + final_dir.string() +
-                             ": " + Errno());
+                             ": " + err);
+  }
   SyncDirectory(versions_dir_);
-  SyncDirectory(tmp_dir_);
+  SyncDirectory(staging.parent_path());
+  std::string previous;
+  try {
+    previous = LinkedVersion(name);
+  } catch (const std::exception&) {
+    // Not a link (placed by hand): replaced like any version.
+  }
   const fs::path link_tmp = NewTempPath("link");
   const std::string target = "../versions/" + final_dir.filename().string();
   if (::symlink(target.c_str(), link_tmp.c_str()) != 0 ||
@@ -334,50 +532,187 @@ SceneStore::PutResult SceneStore::Commit(const std::string& name, const fs::path
     ::unlink(link_tmp.c_str());
     std::error_code ec;
     fs::remove_all(final_dir, ec);
+    ::unlink(RefPath(final_dir).c_str());
     throw std::runtime_error("cannot publish scene " + name + ": " + err);
   }
   SyncDirectory(scenes_dir_);
+  BumpGeneration();
+  ::close(scene_lock.fd);
+  scene_lock.fd = -1;
 
-  auto v = std::make_shared<SceneVersion>(name, final_dir, std::move(p.meta));
-  std::lock_guard<std::mutex> lock(mutex_);
-  auto it = scenes_.find(name);
-  result.created = it == scenes_.end();
-  if (!result.created) {
-    old = it->second;
-    old->obsolete_ = true;
-    if (old->loaded_) {
-      loaded_bytes_ -= old->memory_.total();
-      old->loaded_.reset();
-    }
+  auto v = std::make_shared<SceneVersion>(name, final_dir, std::move(p.meta), ref.fd);
+  ref.fd = -1;
+  result.created = previous.empty();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ReplaceLocked(name, v, &old);
+    SetLoadedLocked(*v, std::move(p.loaded));
+    EvictLocked(v.get());
   }
-  scenes_[name] = v;
-  SetLoadedLocked(*v, std::move(p.loaded));
-  EvictLocked(v.get());
+  // The version this replaced, when this replica never held it (another replica published it
+  // and no sync ran since): nobody else may hold it either.
+  if (!previous.empty() && (!old || old->dir().filename() != previous))
+    TryCollectVersion(versions_dir_ / previous);
   result.version = v;
   return result;
 }
 
 bool SceneStore::Remove(const std::string& name) {
+  if (!IsValidSceneName(name)) return false;
   SceneSnapshot old;
-  std::lock_guard<std::mutex> commit(commit_mutex_);
+  std::lock_guard<std::recursive_mutex> commit(commit_mutex_);
+  std::string previous;
+  {
+    FdLock scene_lock{LockFile(locks_dir_ / (name + ".lock"), LOCK_EX)};
+    try {
+      previous = LinkedVersion(name);
+    } catch (const std::exception&) {
+      previous = "?";  // Not a link: removed all the same.
+    }
+    if (!previous.empty()) {
+      const fs::path link = scenes_dir_ / name;
+      if (::unlink(link.c_str()) != 0 && errno != ENOENT)
+        throw std::runtime_error("cannot remove " + link.string() + ": " + Errno());
+      SyncDirectory(scenes_dir_);
+      BumpGeneration();
+    }
+  }
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!scenes_.count(name)) return false;
+    ReplaceLocked(name, nullptr, &old);
   }
-  const fs::path link = scenes_dir_ / name;
-  if (::unlink(link.c_str()) != 0 && errno != ENOENT)
-    throw std::runtime_error("cannot remove " + link.string() + ": " + Errno());
-  SyncDirectory(scenes_dir_);
-  std::lock_guard<std::mutex> lock(mutex_);
-  auto it = scenes_.find(name);
-  old = it->second;
-  scenes_.erase(it);
-  old->obsolete_ = true;
-  if (old->loaded_) {
-    loaded_bytes_ -= old->memory_.total();
-    old->loaded_.reset();
+  if (!previous.empty() && previous != "?" && (!old || old->dir().filename() != previous))
+    TryCollectVersion(versions_dir_ / previous);
+  return !previous.empty();
+}
+
+void SceneStore::BumpGeneration() {
+  // A unique token, not a counter: writers need no common lock, and readers only compare.
+  const std::string token = options_.replica + " " + UniqueId() + "\n";
+  WriteFileAtomic(options_.data_dir / "generation", token);
+  std::lock_guard<std::mutex> g(generation_mutex_);
+  generation_seen_.clear();  // Our own change: the next sync re-reads once (harmless).
+}
+
+std::string SceneStore::ReadGeneration() const {
+  // open + read (not stat): an NFS client revalidates its cache on open (close-to-open
+  // consistency), while attributes may be cached for up to a minute.
+  std::string text;
+  try {
+    text = ReadFile(options_.data_dir / "generation");
+  } catch (const std::exception&) {
+    text = "";  // Nothing published yet.
   }
+  return text.empty() ? "none" : text;
+}
+
+void SceneStore::SyncNameLocked(const std::string& name) {
+  std::string id;
+  try {
+    id = LinkedVersion(name);
+  } catch (const std::exception& e) {
+    log_.Error("scene skipped", {{"scene", name}, {"error", e.what()}});
+    id.clear();
+  }
+  SceneSnapshot current;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = scenes_.find(name);
+    if (it != scenes_.end()) current = it->second;
+  }
+  if (current && current->dir().filename() == id) return;
+  SceneSnapshot v;
+  if (!id.empty()) {
+    try {
+      v = OpenVersion(name, id);
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++load_failures_;
+      log_.Error("scene skipped: it does not load", {{"scene", name}, {"error", e.what()}});
+    }
+    if (!v && !current) return;  // Superseded again meanwhile: the next sync sees the newer one.
+  }
+  SceneSnapshot old;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ReplaceLocked(name, v, &old);
+  }
+  log_.Info(v ? (old ? "scene replaced by another replica" : "scene added by another replica")
+              : "scene removed by another replica",
+            {{"scene", name}, {"version", v ? v->version_id() : std::string()}});
+}
+
+bool SceneStore::SyncNow() {
+  const std::string now = ReadGeneration();
+  {
+    std::lock_guard<std::mutex> g(generation_mutex_);
+    if (now == generation_seen_) return false;
+    generation_seen_ = now;
+  }
+  std::lock_guard<std::recursive_mutex> commit(commit_mutex_);
+  std::set<std::string> names;
+  for (const auto& e : fs::directory_iterator(scenes_dir_))
+    if (IsValidSceneName(e.path().filename().string())) names.insert(e.path().filename().string());
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& [name, v] : scenes_)
+      names.insert(name);
+    ++syncs_;
+  }
+  for (const std::string& name : names)
+    SyncNameLocked(name);
+  Sweep();  // Versions a dead replica left behind.
   return true;
+}
+
+void SceneStore::StartSync() {
+  if (sync_thread_.joinable()) return;
+  wake_fd_ = ::eventfd(0, EFD_CLOEXEC);
+  if (wake_fd_ < 0) throw std::runtime_error("eventfd: " + Errno());
+  sync_thread_ = std::thread([this] { SyncLoop(); });
+}
+
+void SceneStore::SyncLoop() {
+  // inotify on the data directory: `generation` is renamed into it after every change. NFS
+  // delivers no events for other hosts' writes, hence the poll as well.
+  const int in = ::inotify_init1(IN_CLOEXEC | IN_NONBLOCK);
+  if (in >= 0 && ::inotify_add_watch(in, options_.data_dir.c_str(), IN_MOVED_TO) < 0) {
+    ::close(in);
+    log_.Warn("inotify unavailable on the data directory; polling only",
+              {{"interval_s", options_.sync_interval_s}});
+  }
+  const int timeout_ms = std::max(10, int(options_.sync_interval_s * 1000));
+  std::uint64_t trimmed_at = 0;
+  int trims_left = 0;
+  for (;;) {
+    pollfd fds[2] = {{wake_fd_, POLLIN, 0}, {in, POLLIN, 0}};
+    const int n = ::poll(fds, in >= 0 ? 2 : 1, timeout_ms);
+    if (n > 0 && (fds[0].revents & POLLIN)) break;
+    if (n > 0 && in >= 0 && (fds[1].revents & POLLIN)) {
+      alignas(inotify_event) char buf[4096];
+      while (::read(in, buf, sizeof buf) > 0) {
+      }
+    }
+    try {
+      SyncNow();
+    } catch (const std::exception& e) {
+      log_.Error("store sync failed", {{"error", e.what()}});
+    }
+    // Scenes were evicted or dropped: hand the free pages inside glibc's heaps back to the kernel
+    // (malloc_trim releases whole free pages anywhere in them, not only the top). Twice, a tick
+    // apart: a request may still hold the scene at the first. Off the request path; about a
+    // millisecond per hundred MB of heap.
+    const std::uint64_t released = released_.load();
+    if (released != trimmed_at) {
+      trimmed_at = released;
+      trims_left = 2;
+    }
+    if (trims_left > 0) {
+      --trims_left;
+      ::malloc_trim(0);
+    }
+  }
+  if (in >= 0) ::close(in);
 }
 
 StoreStats SceneStore::Stats() const {
@@ -391,6 +726,7 @@ StoreStats SceneStore::Stats() const {
   s.loads = loads_;
   s.evictions = evictions_;
   s.load_failures = load_failures_;
+  s.syncs = syncs_;
   return s;
 }
 

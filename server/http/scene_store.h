@@ -1,17 +1,34 @@
-// The persistent scene store behind /v1/scenes (issue 6). Layout of the data directory:
+// The persistent scene store behind /v1/scenes (issues 6 and 18), which several `sparseview serve`
+// processes (replicas) may share: one host, or a ReadWriteMany volume (NFS, CephFS). Layout:
 //
 //   <data>/store.json             written once, last, on first start (after the demo scene)
-//   <data>/.lock                  flock: one server per data directory
+//   <data>/.lock                  flock, shared by every replica: an older single-server build
+//                                 (which locks it exclusively) cannot run beside them
+//   <data>/generation             rewritten (atomically) after every publish or removal
+//   <data>/locks/<name>.lock      flock: writers of one scene publish one at a time
+//   <data>/locks/store.lock       flock: first-start initialisation, one replica at a time
 //   <data>/scenes/<name>          symbolic link -> ../versions/<name>.<id>: the current version
 //   <data>/versions/<name>.<id>/  one immutable scene directory (scene.json + images)
-//   <data>/tmp/                   uploads and staging, emptied at start
+//   <data>/versions/<name>.<id>.ref  flock, shared by every replica that uses the version
+//   <data>/tmp/<replica>/         that process's uploads and staging; <replica>.lock held while
+//                                 it runs, so another replica's start removes only dead ones
 //
 // Crash safety: an upload is extracted into tmp/, validated with LoadScene and fsynced, renamed
 // into versions/, and published by renaming a new symbolic link over scenes/<name> (rename(2) is
 // atomic, and each directory is fsynced after its change). A crash at any moment leaves the old
-// link or the new one, each pointing at a complete directory; start-up removes tmp/ and every
-// version no link points to. A scene that fails to load at start is logged and skipped (left on
-// disk for the operator), never fatal.
+// link or the new one, each pointing at a complete directory, so a reader on any replica sees a
+// whole scene or none. Start-up removes dead replicas' tmp/ and every version that no link points
+// to and no replica holds. A scene that fails to load is logged and skipped (left on disk for the
+// operator), never fatal.
+//
+// Replicas: a PUT or DELETE on one replica takes the scene's lock, publishes and rewrites
+// `generation`; every replica watches that file (inotify where the file system delivers events,
+// and a poll every `sync_interval_s` for NFS, whose clients see other hosts' writes only by
+// asking) and re-reads the links when it changes, so the others serve the new version within
+// about one interval. A request for a name this replica does not know yet looks at the link at
+// once. Two replicas writing one name concurrently each publish a complete version; the last
+// publish wins, never a mix. A superseded version's directory is removed by the last replica to
+// drop it (its .ref lock is then free).
 //
 // Memory: every stored scene keeps its light metadata (scene.json) in memory; the loaded form
 // (pixels, precomputation, textures) is kept for as many scenes as the budget allows, evicted
@@ -30,6 +47,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/scene/scene.h"
@@ -53,6 +71,9 @@ struct SceneStoreOptions {
   bool demo_on_first_start = true;  // Put the built-in demo scene into a new data directory.
   // Writes the demo scene into an empty directory; false when this build cannot.
   std::function<bool(const std::filesystem::path&)> write_demo;
+  // Names this process in logs and in tmp/ (the HTTP header X-Sparseview-Replica says the same).
+  std::string replica = "sparseview";
+  double sync_interval_s = 0.5;  // Poll of <data>/generation (also when inotify works).
 };
 
 // One version of one scene: its directory and metadata. Immutable except for the loaded state,
@@ -60,7 +81,8 @@ struct SceneStoreOptions {
 // snapshot goes away, its directory is removed.
 class SceneVersion {
  public:
-  SceneVersion(std::string name, std::filesystem::path dir, Scene meta);
+  // `ref_fd`: this process's shared lock on the version's .ref file (closed by the destructor).
+  SceneVersion(std::string name, std::filesystem::path dir, Scene meta, int ref_fd);
   ~SceneVersion();
   SceneVersion(const SceneVersion&) = delete;
   SceneVersion& operator=(const SceneVersion&) = delete;
@@ -76,6 +98,7 @@ class SceneVersion {
   std::string name_;
   std::filesystem::path dir_;
   Scene meta_;
+  int ref_fd_ = -1;
   std::atomic<bool> obsolete_{false};
   std::mutex load_mutex_;  // One loader at a time for this version.
   // Guarded by the store's mutex.
@@ -87,6 +110,10 @@ class SceneVersion {
 
 using SceneSnapshot = std::shared_ptr<SceneVersion>;
 
+// Removes the version directory `dir` (and its .ref) when no replica holds it and returns true;
+// false when one does (it removes it when it lets go) or the removal failed.
+bool TryCollectVersion(const std::filesystem::path& dir);
+
 struct StoreStats {
   std::size_t scenes = 0;
   std::size_t loaded = 0;
@@ -95,6 +122,7 @@ struct StoreStats {
   std::uint64_t loads = 0;  // Loads from disk (start, lazy reloads), not counting uploads.
   std::uint64_t evictions = 0;
   std::uint64_t load_failures = 0;
+  std::uint64_t syncs = 0;  // Re-reads of the links after another replica changed the store.
 };
 
 class SceneStore {
@@ -106,17 +134,26 @@ class SceneStore {
   SceneStore(const SceneStore&) = delete;
   SceneStore& operator=(const SceneStore&) = delete;
 
-  // Creates the layout, takes the lock (throws std::runtime_error when another server holds it),
-  // cleans tmp/ and unreferenced versions. Fast; done before the server listens.
+  // Creates the layout, takes the shared lock (throws std::runtime_error when an older
+  // single-server build holds the directory), removes dead replicas' tmp/ and versions nobody
+  // uses. Fast; done before the server listens.
   void Open();
-  // Seeds the demo scene on first start, then loads every stored scene (the budget evicts beyond
-  // it; a scene that fails is logged and skipped). The server runs it on the upload worker while
-  // it already answers /healthz; /readyz waits for it.
+  // Seeds the demo scene on first start (one replica does it), then loads the stored scenes:
+  // fully while the budget has room, the metadata of the rest (they load on first use). A scene
+  // that fails is logged and skipped. The server runs it on the upload worker while it already
+  // answers /healthz; /readyz waits for it.
   void LoadAll();
+  // Starts the thread that follows other replicas' changes (after LoadAll). Idempotent.
+  void StartSync();
+  // Re-reads every link now if `generation` changed since the last look (what the sync thread
+  // does); returns whether it changed. Tests call it to avoid waiting.
+  bool SyncNow();
   bool opened() const { return opened_.load(); }
 
   std::vector<SceneSnapshot> List() const;
-  SceneSnapshot Find(const std::string& name) const;  // nullptr when absent.
+  // nullptr when absent. A name this replica does not have is looked up on disk at once (another
+  // replica may have just published it).
+  SceneSnapshot Find(const std::string& name);
 
   // The loaded form of `version`, loading it from disk when it was evicted. Throws
   // std::runtime_error when the stored copy no longer loads (logged).
@@ -127,6 +164,9 @@ class SceneStore {
     nlohmann::json engine_summary = nlohmann::json::object();  // LoadedScene::engine_summary.
   };
   LoadInfo Info(const SceneSnapshot& version) const;
+  // Re-counts `loaded` (this version's loaded form) at `memory` after a request grew its caches,
+  // and evicts others beyond the budget. Ignored when `loaded` is no longer the loaded form.
+  void Remeasure(const SceneSnapshot& version, const LoadedScene* loaded, MemoryEstimate memory);
 
   struct PutResult {
     bool created = false;  // false: replaced an existing scene.
@@ -139,11 +179,14 @@ class SceneStore {
   // Publishes an already-written scene directory `staging` (inside tmp_dir()) as `name`: the
   // second half of Put, also used for the demo scene.
   PutResult Commit(const std::string& name, const std::filesystem::path& staging);
-  // Removes scene `name`; false when it does not exist.
+  // Removes scene `name`; false when it does not exist (on disk: another replica may have
+  // created or removed it).
   bool Remove(const std::string& name);
 
-  // A fresh, unique path inside tmp/ (not created), for uploads spooled to disk.
+  // A fresh, unique path inside this replica's tmp/ directory (not created), for uploads spooled
+  // to disk.
   std::filesystem::path NewTempPath(const std::string& prefix) const;
+  const std::filesystem::path& tmp_dir() const { return tmp_dir_; }
   StoreStats Stats() const;
   const SceneStoreOptions& options() const { return options_; }
 
@@ -157,22 +200,44 @@ class SceneStore {
   void SetLoadedLocked(SceneVersion& v, std::shared_ptr<const LoadedScene> loaded);
   void EvictLocked(const SceneVersion* keep);
   void LoadAllAtStart();
+  void InitializeOnce();  // store.json and the demo, under locks/store.lock.
+  // The version directory scenes/<name> links to now ("" when there is none); throws on a link
+  // that does not point into versions/.
+  std::string LinkedVersion(const std::string& name) const;
+  // A SceneVersion for versions/<id> with metadata only (no pixels) and its .ref lock, or null
+  // when the version went away meanwhile (superseded and collected).
+  SceneSnapshot OpenVersion(const std::string& name, const std::string& id);
+  // Brings this replica's entry for `name` in line with the link on disk. commit_mutex_ held.
+  void SyncNameLocked(const std::string& name);
+  // Replaces (or removes, when `v` is null) this replica's entry; mutex_ held.
+  void ReplaceLocked(const std::string& name, SceneSnapshot v, SceneSnapshot* old);
+  void BumpGeneration();
+  std::string ReadGeneration() const;
+  void Sweep();  // Removes versions no link points to and no replica holds.
+  void SyncLoop();
 
   SceneStoreOptions options_;
   PrepareFn prepare_;
   Logger& log_;
-  std::filesystem::path scenes_dir_, versions_dir_, tmp_dir_;
-  int lock_fd_ = -1;
-  bool first_start_ = false;
+  std::filesystem::path scenes_dir_, versions_dir_, tmp_root_, tmp_dir_, locks_dir_;
+  int lock_fd_ = -1, tmp_lock_fd_ = -1;
   std::atomic<bool> opened_{false};
+
+  std::thread sync_thread_;
+  int wake_fd_ = -1;  // eventfd: stops the sync thread.
+  std::string generation_seen_;
+  std::mutex generation_mutex_;
 
   mutable std::mutex mutex_;  // scenes_, LRU state, counters.
   std::map<std::string, SceneSnapshot> scenes_;
   std::uint64_t tick_ = 0;
   std::size_t loaded_bytes_ = 0;
-  std::uint64_t loads_ = 0, evictions_ = 0, load_failures_ = 0;
+  std::uint64_t loads_ = 0, evictions_ = 0, load_failures_ = 0, syncs_ = 0;
+  std::atomic<std::uint64_t> released_{0};  // Loaded scenes let go (evicted, replaced, removed).
 
-  std::mutex commit_mutex_;  // Serializes the renames that publish or remove a scene.
+  // Serializes, within this process, the renames that publish or remove a scene and the re-reads
+  // of the links (other processes: the per-scene lock files).
+  std::recursive_mutex commit_mutex_;
 };
 
 }  // namespace sv::server

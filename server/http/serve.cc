@@ -1,5 +1,8 @@
 #include "server/http/serve.h"
 
+#include <malloc.h>
+#include <unistd.h>
+
 #include <csignal>
 #include <cstdlib>
 #include <iostream>
@@ -20,7 +23,26 @@ std::filesystem::path DefaultDataDir() {
   throw InputError("no --data directory given, and neither XDG_DATA_HOME nor HOME is set", "data");
 }
 
+std::string DefaultReplicaName() {
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) == 0 && host[0]) return host;
+  return "sparseview";
+}
+
+void BoundAllocatorRetention() {
+  // glibc serves an allocation above the mmap threshold with its own mapping, returned to the
+  // kernel on free. The threshold is dynamic by default: freeing a large mapped block raises it to
+  // that block's size (up to 32 MiB), after which the images, textures (llvmpipe keeps them in
+  // malloc'ed memory) and buffers of every scene load come from the heaps of the thread that
+  // allocated them, and an evicted scene's memory stays in those heaps, fragmented between live
+  // blocks. Measured (bench/serve_memory.sh: 12 scenes of 10 views at 768x576, budget 100 MB):
+  // peak RSS 539 MB with the default, 278 MB with this fixed 128 KiB threshold (1 MiB: 363 MB).
+  // Setting it also turns the dynamic adjustment off.
+  mallopt(M_MMAP_THRESHOLD, 128 * 1024);
+}
+
 int RunServe(const ServeOptions& options) {
+  BoundAllocatorRetention();
   std::signal(SIGPIPE, SIG_IGN);  // A peer closing early must not kill the process.
   Logger log(2);
   const std::filesystem::path data = options.data_dir.empty() ? DefaultDataDir() : options.data_dir;
@@ -34,6 +56,10 @@ int RunServe(const ServeOptions& options) {
   so.tar.max_total_bytes = options.service.upload_limit;
   so.demo_on_first_start = options.demo;
   so.write_demo = &Engine::WriteDemoScene;
+  const std::string replica =
+      options.replica_name.empty() ? DefaultReplicaName() : options.replica_name;
+  so.replica = replica;
+  so.sync_interval_s = options.sync_interval_s;
   SceneStore store(
       so, [&engine](Scene s) { return engine.Prepare(std::move(s)); }, log);
   store.Open();
@@ -42,7 +68,9 @@ int RunServe(const ServeOptions& options) {
   WorkQueue render_queue("render", options.render_workers, options.render_queue,
                          [&engine] { return engine.CreateWorkerState(); });
   Metrics metrics;
-  Service service(options.service, store, engine, render_queue, upload_queue, metrics, log);
+  ServiceOptions service_options = options.service;
+  service_options.replica = replica;
+  Service service(service_options, store, engine, render_queue, upload_queue, metrics, log);
   HttpServer server(options.http, service, store, log);
   const std::uint16_t port = server.Listen();
 
@@ -50,6 +78,7 @@ int RunServe(const ServeOptions& options) {
   upload_queue.TrySubmit([&store, &log](WorkerState*) {
     try {
       store.LoadAll();
+      store.StartSync();  // Other replicas' changes to a shared data directory.
       const StoreStats st = store.Stats();
       log.Info("scenes loaded", {{"scenes", st.scenes}, {"memory_bytes", st.memory_bytes}});
     } catch (const std::exception& e) {
@@ -64,6 +93,7 @@ int RunServe(const ServeOptions& options) {
   log.Info("listening",
            {{"url", url},
             {"data", data.string()},
+            {"replica", replica},
             {"io_threads", options.http.threads},
             {"render_workers", options.render_workers},
             {"render_queue", options.render_queue},

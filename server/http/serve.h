@@ -26,7 +26,13 @@ struct ServeOptions {
   std::size_t max_scene_memory_mb = 2048;
   long long max_image_pixels = 100'000'000;
   bool demo = true;  // Create the demo scene on first start.
+  // Names this replica (X-Sparseview-Replica, logs); empty: the host name.
+  std::string replica_name;
+  double sync_interval_s = 0.5;  // How often to look for other replicas' changes to the store.
 };
+
+// The host name (a pod's name on Kubernetes, the container id under Docker), else "sparseview".
+std::string DefaultReplicaName();
 
 // $XDG_DATA_HOME/sparseview, else $HOME/.local/share/sparseview. Throws InputError when neither
 // variable is set.

@@ -514,6 +514,14 @@ Response Service::MetricsText() const {
        static_cast<double>(s.evictions)},
       {"sparseview_scene_load_failures_total", "counter", "Stored scenes that failed to load.", "",
        static_cast<double>(s.load_failures)},
+      {"sparseview_store_syncs_total", "counter",
+       "Re-reads of the shared store after another replica changed it.", "",
+       static_cast<double>(s.syncs)},
+      // What the HorizontalPodAutoscaler scales on (deploy/k8s): the render and transfer work
+      // this replica has accepted and not yet answered, running or waiting.
+      {"sparseview_renders_in_flight", "gauge",
+       "Renders and transfers running or waiting for a worker on this replica.", "",
+       static_cast<double>(render_queue_.busy()) + static_cast<double>(render_queue_.depth())},
   };
   for (const WorkQueue* q : {&render_queue_, &upload_queue_}) {
     const std::string l = "queue=\"" + q->name() + "\"";
@@ -724,6 +732,8 @@ void Service::Compute(const Request& req, const std::string& name, bool render,
                   timing.push_back({s.key(), s.value().get<double>()});
             r = JsonResponse(200, report);
           }
+          // The request may have grown the scene's caches (meshes, subsets): count them.
+          store_.Remeasure(v, scene.get(), engine_.Measure(*scene));
           timing.push_back({"total", queue_ms + MsSince(t0)});
           for (const auto& [stage, ms] : timing)
             metrics_.ObserveStage(stage, ms / 1000.0);
@@ -756,7 +766,7 @@ void Service::Finish(const Request& req, Response& r) const {
   r.headers.push_back({"Vary", "Origin"});
   r.headers.push_back({"Access-Control-Expose-Headers",
                        "Server-Timing, Retry-After, Location, X-Request-Id, "
-                       "X-Sparseview-Triangles, X-Sparseview-Sources"});
+                       "X-Sparseview-Triangles, X-Sparseview-Sources, X-Sparseview-Replica"});
   if (req.method == "OPTIONS") {
     r.headers.push_back({"Access-Control-Allow-Methods", "GET, PUT, DELETE, POST, OPTIONS"});
     r.headers.push_back(

@@ -41,6 +41,8 @@ struct ServiceOptions {
   std::vector<std::string> cors_origins;  // Allowed browser origins ("*": any); empty: CORS off.
   std::size_t json_body_limit = kDefaultJsonBodyLimit;
   std::size_t upload_limit = kDefaultUploadLimit;
+  // X-Sparseview-Replica on every response: which replica answered (behind a load balancer).
+  std::string replica;
 };
 
 enum class BodyKind { kNone, kJson, kUpload };

@@ -1,13 +1,24 @@
 // The persistent scene store: uploads are published completely or not at all, survive a restart,
 // crash leftovers are cleaned, corrupt scenes are skipped, memory stays within the budget (LRU with
-// lazy reload), and snapshots keep a replaced version alive while requests use it.
+// lazy reload), and snapshots keep a replaced version alive while requests use it. Several stores
+// (replicas) share one data directory: each follows the others' changes, concurrent writers of
+// one name leave one complete scene, and a version is removed by the last replica to let go.
 #include "server/http/scene_store.h"
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
+#include <unistd.h>
 
+#include <atomic>
+#include <chrono>
 #include <fstream>
+#include <functional>
+#include <map>
 #include <sstream>
+#include <thread>
 
+#include "core/scene/scene_io.h"
 #include "core/util/error.h"
 #include "server/http/log.h"
 #include "tests/server/server_testing.h"
@@ -28,7 +39,8 @@ Logger& QuietLog() {
 
 // A store as the server builds it, with the engine of this build preparing scenes.
 struct StoreFixture {
-  explicit StoreFixture(const fs::path& data, std::size_t budget = 1u << 30)
+  explicit StoreFixture(const fs::path& data, std::size_t budget = 1u << 30,
+                        const std::string& replica = "test")
       : engine(EngineOptions{}),
         store(
             [&] {
@@ -36,6 +48,8 @@ struct StoreFixture {
               o.data_dir = data;
               o.max_memory_bytes = budget;
               o.demo_on_first_start = false;
+              o.replica = replica;
+              o.sync_interval_s = 0.1;
               return o;
             }(),
             [this](Scene s) { return engine.Prepare(std::move(s)); }, QuietLog()) {
@@ -118,10 +132,17 @@ TEST(SceneStore, StartCleansCrashLeftoversAndKeepsPublishedScenes) {
   }
   // What a crash can leave: a half-extracted upload in tmp/, a version renamed into versions/
   // whose link was never published.
+  // A dead replica's staging directory (its lock file free) and an older build's upload directly
+  // in tmp/.
   fs::create_directories(data / "tmp/put-crashed/images");
+  fs::create_directories(data / "tmp/replica-dead/put-x/images");
+  std::ofstream(data / "tmp/replica-dead.lock") << "";
   ::sv::testing::WriteTestScene(data / "versions/live.orphan", {});
   StoreFixture f(data.path());
-  EXPECT_TRUE(fs::is_empty(data / "tmp"));
+  // Only this store's own (empty) staging directory and its lock remain.
+  const fs::path own = f.store.tmp_dir().filename();
+  EXPECT_EQ(ListTree(data / "tmp"),
+            (std::vector<std::string>{own.string(), own.string() + ".lock"}));
   EXPECT_FALSE(fs::exists(data / "versions/live.orphan"));
   ASSERT_NE(f.store.Find("live"), nullptr);
   EXPECT_EQ(f.store.Find("live")->dir(), live_dir);
@@ -145,20 +166,160 @@ TEST(SceneStore, ACorruptStoredSceneIsSkippedNotFatal) {
   EXPECT_TRUE(Put(f.store, "bad", SceneTar({.seed = 3})).created);
 }
 
-TEST(SceneStore, OneServerPerDataDirectory) {
+TEST(SceneStore, AnOlderSingleServerBuildKeepsReplicasOut) {
   TempDir data;
-  StoreFixture f(data.path());
+  fs::create_directories(data.path());
+  // What the single-server build did: an exclusive flock on <data>/.lock for its lifetime.
+  const int fd = ::open((data / ".lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
   Engine engine(EngineOptions{});
   SceneStoreOptions o;
   o.data_dir = data.path();
-  SceneStore second(
+  SceneStore store(
       o, [&](Scene s) { return engine.Prepare(std::move(s)); }, QuietLog());
   try {
-    second.Open();
-    FAIL() << "a second store opened a locked data directory";
+    store.Open();
+    FAIL() << "a store opened a directory an older server holds exclusively";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("in use"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("older sparseview server"), std::string::npos) << e.what();
   }
+  ::close(fd);
+}
+
+TEST(SceneStore, TwoReplicasShareOneDataDirectory) {
+  TempDir data;
+  StoreFixture a(data.path(), 1u << 30, "a");
+  StoreFixture b(data.path(), 1u << 30, "b");
+  // Created on a: b finds it at once (a miss looks at the link), with the same version.
+  Put(a.store, "s", SceneTar({.views = 2, .seed = 1}));
+  SceneSnapshot in_b = b.store.Find("s");
+  ASSERT_NE(in_b, nullptr);
+  EXPECT_EQ(in_b->dir(), a.store.Find("s")->dir());
+  auto loaded = b.store.Acquire(in_b);  // b loads its own copy from the shared directory.
+  EXPECT_FALSE(loaded->scene.views[1].pixels.empty());
+  const fs::path v1 = in_b->dir();
+  // Replaced on a: b serves the new version after its next sync; the old directory stays while
+  // b's request still holds it, and goes with the last holder.
+  Put(a.store, "s", SceneTar({.views = 3, .seed = 2}));
+  EXPECT_TRUE(fs::exists(v1 / "scene.json"));
+  EXPECT_TRUE(b.store.SyncNow());
+  EXPECT_EQ(b.store.Find("s")->meta().views.size(), 3u);
+  EXPECT_EQ(b.store.Find("s")->dir(), a.store.Find("s")->dir());
+  EXPECT_TRUE(fs::exists(v1 / "scene.json"));  // b's snapshot.
+  in_b.reset();
+  EXPECT_FALSE(fs::exists(v1));
+  EXPECT_FALSE(fs::exists(v1.string() + ".ref"));
+  // Replacing on b what a published: a drops its copy at the next sync.
+  EXPECT_FALSE(Put(b.store, "s", SceneTar({.views = 2, .seed = 3})).created);
+  EXPECT_TRUE(a.store.SyncNow());
+  EXPECT_EQ(a.store.Find("s")->dir(), b.store.Find("s")->dir());
+  // Deleted on b: a no longer has it after its sync; deleting again on a is a 404.
+  EXPECT_TRUE(b.store.Remove("s"));
+  EXPECT_TRUE(a.store.SyncNow());
+  EXPECT_EQ(a.store.Find("s"), nullptr);
+  EXPECT_FALSE(a.store.Remove("s"));
+  EXPECT_FALSE(a.store.SyncNow());  // Nothing changed since.
+  // A name b never saw is deleted there all the same (the link is the truth).
+  Put(a.store, "t", SceneTar({}));
+  EXPECT_TRUE(b.store.Remove("t"));
+  EXPECT_TRUE(a.store.SyncNow());
+  EXPECT_EQ(a.store.Find("t"), nullptr);
+  // Nothing left on disk of either scene.
+  std::vector<std::string> versions;
+  for (const auto& e : fs::directory_iterator(data / "versions"))
+    versions.push_back(e.path().filename().string());
+  EXPECT_TRUE(versions.empty()) << ::testing::PrintToString(versions);
+}
+
+TEST(SceneStore, TheSyncThreadFollowsAnotherReplicaWithinTwoSeconds) {
+  TempDir data;
+  StoreFixture a(data.path(), 1u << 30, "a");
+  StoreFixture b(data.path(), 1u << 30, "b");
+  b.store.StartSync();
+  const auto listed = [&](std::size_t views) {
+    for (const SceneSnapshot& v : b.store.List())  // List() never looks at the disk itself.
+      if (v->name() == "s" && v->meta().views.size() == views) return true;
+    return false;
+  };
+  const auto wait = [&](const std::function<bool()>& done) {
+    const auto t0 = std::chrono::steady_clock::now();
+    while (!done() && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(2))
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    return done();
+  };
+  Put(a.store, "s", SceneTar({.views = 2}));
+  EXPECT_TRUE(wait([&] { return listed(2); }));
+  Put(a.store, "s", SceneTar({.views = 3}));
+  EXPECT_TRUE(wait([&] { return listed(3); }));
+  a.store.Remove("s");
+  EXPECT_TRUE(wait([&] { return b.store.List().empty(); }));
+  EXPECT_GE(b.store.Stats().syncs, 3u);
+}
+
+TEST(SceneStore, ConcurrentWritersOfOneNameLeaveOneCompleteScene) {
+  // Two replicas publish different scenes under one name at the same time, over and over, while a
+  // reader on each checks that whatever it finds is one of the uploads, whole.
+  TempDir data;
+  StoreFixture a(data.path(), 1u << 30, "a");
+  StoreFixture b(data.path(), 1u << 30, "b");
+  const std::string tar_a = SceneTar({.views = 2, .seed = 11, .name = "from-a"});
+  const std::string tar_b = SceneTar({.views = 3, .seed = 12, .name = "from-b"});
+  std::map<std::string, std::vector<std::string>> images;  // scene name -> image bytes per view.
+  for (const auto& [label, tar] : {std::pair{"from-a", tar_a}, std::pair{"from-b", tar_b}}) {
+    TempDir t;
+    std::istringstream in(tar);
+    ExtractTar(in, t.path(), TarLimits{});
+    const Scene sc = LoadScene(t.path(), {.decode_images = false});
+    for (const auto& v : sc.views)
+      images[label].push_back(::sv::testing::ReadBinary(t.path() / v.image));
+  }
+  const auto check = [&](StoreFixture& f, std::string* problem) {
+    SceneSnapshot v = f.store.Find("s");
+    if (!v) return;
+    const Scene sc = LoadScene(v->dir(), {.decode_images = false});
+    const auto it = images.find(sc.name);
+    if (it == images.end() || it->second.size() != sc.views.size() || v->meta().name != sc.name) {
+      *problem = "unexpected scene " + sc.name;
+      return;
+    }
+    for (size_t i = 0; i < sc.views.size(); ++i)
+      if (::sv::testing::ReadBinary(v->dir() / sc.views[i].image) != it->second[i])
+        *problem = "view " + std::to_string(i) + " of " + sc.name + " is not the uploaded one";
+  };
+  std::atomic<bool> stop{false};
+  std::string problem_a, problem_b;
+  std::thread reader([&] {
+    while (!stop) {
+      check(a, &problem_a);
+      check(b, &problem_b);
+      b.store.SyncNow();
+    }
+  });
+  std::thread writer_b([&] {
+    for (int i = 0; i < 6; ++i)
+      Put(b.store, "s", tar_b);
+  });
+  for (int i = 0; i < 6; ++i)
+    Put(a.store, "s", tar_a);
+  writer_b.join();
+  stop = true;
+  reader.join();
+  EXPECT_EQ(problem_a, "");
+  EXPECT_EQ(problem_b, "");
+  a.store.SyncNow();
+  b.store.SyncNow();
+  std::string final_problem;
+  check(a, &final_problem);
+  EXPECT_EQ(final_problem, "");
+  EXPECT_EQ(a.store.Find("s")->dir(), b.store.Find("s")->dir());
+  // Every superseded version is gone: the current directory and its .ref remain.
+  std::vector<std::string> versions;
+  for (const auto& e : fs::directory_iterator(data / "versions"))
+    versions.push_back(e.path().filename().string());
+  const std::string current = a.store.Find("s")->dir().filename().string();
+  std::sort(versions.begin(), versions.end());
+  EXPECT_EQ(versions, (std::vector<std::string>{current, current + ".ref"}));
 }
 
 TEST(SceneStore, EvictsLeastRecentlyUsedBeyondTheBudgetAndReloadsLazily) {
