@@ -9,7 +9,7 @@ set -euo pipefail
 
 runtime_packages=(
   ca-certificates
-  libopencv-core406 libopencv-imgproc406 libopencv-imgcodecs406 libopencv-calib3d406
+  libopencv-core406 libopencv-imgproc406 libopencv-calib3d406
   libgmp10 libmpfr6
   libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libosmesa6 libglvnd0
   libpng16-16 libturbojpeg0
@@ -27,6 +27,9 @@ packages=(
 )
 # Only the tests need these (tests/server/viewer_browser_test: the viewer in headless Chromium).
 test_packages=(chromium)
+# The offline deployment checks and the load-balancer test (tests/deploy): yamllint, nginx (-t,
+# and in front of three replicas), docker-compose v1 (config -q), promtool (in prometheus).
+test_packages+=(yamllint nginx-light docker-compose prometheus)
 
 if [ "${1:-}" = "--runtime" ]; then
   packages=("${runtime_packages[@]}")
@@ -39,6 +42,14 @@ else
   packages+=("${test_packages[@]}")
 fi
 
+# The Kubernetes schema check (deploy/check/k8s_check.mjs) runs on Node.js with the npm packages of
+# deploy/check/package-lock.json; Debian's nodejs and npm when the machine has no Node.js.
+with_npm=false
+if [ -z "${1:-}" ]; then
+  with_npm=true
+  if ! command -v npm >/dev/null; then packages+=(nodejs npm); fi
+fi
+
 missing=()
 for p in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then
@@ -48,13 +59,25 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
-  exit 0
+else
+  echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  echo "install-deps: done"
 fi
 
-echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-echo "install-deps: done"
+if $with_npm; then
+  # npm ci only when the lock file changed since the last install (a stamp in node_modules/).
+  check_dir=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/check
+  lock_sum=$(sha256sum "$check_dir/package-lock.json" | cut -d' ' -f1)
+  if [ "$(cat "$check_dir/node_modules/.sparseview-lock" 2>/dev/null)" != "$lock_sum" ]; then
+    echo "install-deps: npm ci in deploy/check (kubernetes-models, typescript, yaml)"
+    (cd "$check_dir" && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
+    echo "$lock_sum" >"$check_dir/node_modules/.sparseview-lock"
+  else
+    echo "install-deps: deploy/check npm packages present"
+  fi
+fi

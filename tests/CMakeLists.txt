@@ -14,3 +14,6 @@ foreach(module IN ITEMS util scene synth vgg geometry transfer matching plan mes
     add_subdirectory(${module})
   endif()
 endforeach()
+
+# Deployment files and scale-out (deploy/; not a core module).
+add_subdirectory(deploy)
