@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "core/codec/codec.h"
+#include "core/codec/opencv_encoders.h"
 #include "core/render/renderer.h"
 #include "core/render/scene_textures.h"
 
@@ -325,6 +326,7 @@ BENCHMARK(BM_SceneUpload)->Unit(benchmark::kMillisecond)->Iterations(5);
 
 // The GL context is created before the run so that its strings land in the report's context.
 int main(int argc, char** argv) {
+  sv::codec::RegisterOpenCvEncoders();  // BM_Encode compares the two libraries.
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   sv::render::Fixture::Get();

@@ -9,3 +9,7 @@ sv_add_library(sv_server
 
 add_executable(sparseview main.cc)
 target_link_libraries(sparseview PRIVATE sv_server sv_warnings)
+# Only the shared libraries the binary calls become its runtime dependencies: sv_codec's private
+# OpenCV imgcodecs (the benchmark's and tests' comparison encoders, never called here) does not,
+# and neither do the packages it drags in (README "Deploy", the runtime image's closure).
+target_link_options(sparseview PRIVATE -Wl,--as-needed)

@@ -1,5 +1,8 @@
 # Image encoders for the renderer's readback: PNG (alpha kept) and JPEG (over a background), through
-# libpng / TurboJPEG directly or OpenCV imgcodecs (selectable, measured in bench/codec_bench.cc).
+# libpng / TurboJPEG directly, or OpenCV imgcodecs where a program registers it (the benchmark and
+# tests: opencv_encoders.h); and the scene images' files (image_file.h), decoded and written with
+# libpng, libjpeg-turbo and a PNM reader, so that the sparseview binary needs no imgcodecs (its
+# runtime closure; README "Deploy"). opencv_encoders.o is only linked where it is called.
 find_package(PNG REQUIRED)
 find_package(libjpeg-turbo CONFIG QUIET)
 if(TARGET libjpeg-turbo::turbojpeg)
@@ -10,6 +13,6 @@ else()
   set(SV_TURBOJPEG PkgConfig::TURBOJPEG)
 endif()
 sv_add_library(sv_codec
-  SOURCES codec.cc
+  SOURCES codec.cc image_file.cc opencv_encoders.cc
   DEPS sv_util opencv_core
   PRIVATE_DEPS opencv_imgcodecs PNG::PNG ${SV_TURBOJPEG})

@@ -6,9 +6,9 @@
 #include <algorithm>
 #include <csetjmp>
 #include <cstdio>
-#include <opencv2/imgcodecs.hpp>
 #include <string>
 
+#include "core/codec/opencv_encoders.h"
 #include "core/util/error.h"
 
 namespace sv::codec {
@@ -124,18 +124,26 @@ std::vector<std::uint8_t> EncodeJpegNative(const cv::Mat& bgr, const EncodeOptio
   return out;
 }
 
-// ---- OpenCV ----------------------------------------------------------------------------------
+// ---- OpenCV (registered by opencv_encoders.cc when a program asks for it) -------------------
+
+detail::OpenCvEncodeFn g_opencv_encode = nullptr;
 
 std::vector<std::uint8_t> EncodeOpenCv(const cv::Mat& image, const char* ext,
                                        const std::vector<int>& params) {
-  std::vector<std::uint8_t> out;
-  if (!cv::imencode(ext, image, out, params)) {
-    throw std::runtime_error(std::string("cv::imencode(") + ext + ") failed");
-  }
-  return out;
+  if (!g_opencv_encode)
+    throw InputError(
+        "the OpenCV encoders are not linked into this program (they pull OpenCV imgcodecs in; "
+        "only the benchmark and tests that compare them call codec::RegisterOpenCvEncoders): "
+        "use the native codec",
+        "codec");
+  return g_opencv_encode(image, ext, params);
 }
 
 }  // namespace
+
+void detail::SetOpenCvEncoder(OpenCvEncodeFn encode) {
+  g_opencv_encode = encode;
+}
 
 ImageFormat ParseImageFormat(const std::string& text, const std::string& field) {
   if (text == "png") return ImageFormat::kPng;

@@ -3,10 +3,10 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
 
+#include "core/codec/image_file.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
 
@@ -263,13 +263,9 @@ void LoadViewImage(SceneView& view, size_t index, const std::filesystem::path& d
     w.Fail("\"" + view.image + "\" has " + std::to_string(static_cast<long long>(hw) * hh) +
            " pixels, more than the limit of " + std::to_string(options.max_image_pixels));
   if (!options.decode_images) return;
-  cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U, bytes.data());
-  cv::Mat img;
-  try {
-    img = cv::imdecode(raw, cv::IMREAD_COLOR);
-  } catch (const cv::Exception&) {
-    img.release();
-  }
+  // libpng / libjpeg-turbo / PNM directly (core/codec/image_file.h), as cv::imdecode(IMREAD_COLOR)
+  // decoded them.
+  const cv::Mat img = codec::DecodeImageBgr(bytes.data(), bytes.size());
   if (img.empty()) w.Fail("\"" + view.image + "\" cannot be decoded (corrupt or truncated image)");
   if (img.cols != view.width || img.rows != view.height)
     w.Fail("\"" + view.image + "\" decodes to " + std::to_string(img.cols) + "x" +
@@ -379,9 +375,8 @@ void WriteScene(const Scene& scene, const std::filesystem::path& dir) {
       throw std::runtime_error("WriteScene: view " + std::to_string(i) + " has no pixels");
     const std::filesystem::path path = dir / v.image;
     std::filesystem::create_directories(path.parent_path());
-    std::vector<unsigned char> buf;
-    if (!cv::imencode(path.extension().string(), v.pixels, buf))
-      throw std::runtime_error("cannot encode " + path.string());
+    const std::vector<std::uint8_t> buf =
+        codec::EncodeImageFile(v.pixels, path.extension().string());
     WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(buf.data()), buf.size()));
   }
   WriteFileAtomic(dir / "scene.json", SceneToJson(scene).dump(1) + "\n");

@@ -3,5 +3,5 @@
 sv_add_library(sv_synth
   SOURCES texture.cc world.cc cameras.cc raster.cc visibility.cc synth.cc vgg_fixture.cc
           reference_warp.cc tjunctions.cc
-  DEPS sv_scene sv_util Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs
+  DEPS sv_scene sv_codec sv_util Eigen3::Eigen opencv_core opencv_imgproc
        nlohmann_json::nlohmann_json)

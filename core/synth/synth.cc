@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <opencv2/imgcodecs.hpp>
 #include <set>
 
+#include "core/codec/image_file.h"
 #include "core/scene/scene_io.h"
 #include "core/synth/random.h"
 #include "core/synth/tjunctions.h"
@@ -154,9 +154,7 @@ std::string String(const json& j, const std::string& where) {
 
 void WriteImage(const std::filesystem::path& path, const cv::Mat& image) {
   std::filesystem::create_directories(path.parent_path());
-  std::vector<unsigned char> buf;
-  if (!cv::imencode(path.extension().string(), image, buf))
-    throw std::runtime_error("cannot encode " + path.string());
+  const std::vector<std::uint8_t> buf = codec::EncodeImageFile(image, path.extension().string());
   WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(buf.data()), buf.size()));
 }
 

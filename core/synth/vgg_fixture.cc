@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cstdio>
 #include <map>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <stdexcept>
 
+#include "core/codec/image_file.h"
 #include "core/synth/random.h"
 #include "core/util/fs.h"
 
@@ -117,13 +117,15 @@ VggFixture WriteVggFixture(const SynthScene& synth, const std::filesystem::path&
         throw std::invalid_argument("WriteVggFixture: view " + gv.name + " was not rendered");
       cv::Mat grey;
       cv::cvtColor(gv.render.image, grey, cv::COLOR_BGR2GRAY);
-      if (!cv::imwrite((dir / "images" / (stem + ".pgm")).string(), grey))
-        throw std::runtime_error("cannot write " + (dir / "images" / (stem + ".pgm")).string());
+      const auto bytes = codec::EncodeImageFile(grey, ".pgm");
+      WriteFileAtomic(dir / "images" / (stem + ".pgm"),
+                      std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
     } else {
       if (gv.render.image.empty())
         throw std::invalid_argument("WriteVggFixture: view " + gv.name + " was not rendered");
-      if (!cv::imwrite((dir / "images" / (stem + ".png")).string(), gv.render.image))
-        throw std::runtime_error("cannot write " + (dir / "images" / (stem + ".png")).string());
+      const auto bytes = codec::EncodeImageFile(gv.render.image, ".png");
+      WriteFileAtomic(dir / "images" / (stem + ".png"),
+                      std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
     }
     // Corners, shuffled.
     const std::vector<size_t> perm =

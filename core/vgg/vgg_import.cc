@@ -4,10 +4,10 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
 
+#include "core/codec/image_file.h"
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
@@ -150,13 +150,7 @@ cv::Mat CheckImage(const fs::path& path, size_t view, long long max_pixels) {
     throw InputError(where +
                      ": truncated or corrupt JPEG (no end-of-image marker after the last "
                      "scan)");
-  cv::Mat img;
-  try {
-    img = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, bytes.data()),
-                       cv::IMREAD_COLOR);
-  } catch (const cv::Exception&) {
-    img.release();
-  }
+  const cv::Mat img = codec::DecodeImageBgr(bytes.data(), bytes.size());
   if (img.empty()) throw InputError(where + ": cannot be decoded (corrupt or truncated image)");
   if (img.cols != w || img.rows != h)
     throw InputError(where + ": header says " + std::to_string(w) + "x" + std::to_string(h) +

@@ -3,6 +3,8 @@
 // background colour there.
 #include "core/codec/codec.h"
 
+#include "core/codec/opencv_encoders.h"
+
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -14,6 +16,9 @@
 
 namespace sv::codec {
 namespace {
+
+// The comparison encoders (EncodeImage's kOpenCv) are linked in on request.
+const bool kOpenCvRegistered = (RegisterOpenCvEncoders(), true);
 
 // A render-like BGRA image: a smooth textured region (alpha 255) with an antialiased edge
 // (fractional alpha) and an uncovered right part (alpha 0, colour 0 as the renderer writes it).

@@ -1,0 +1,388 @@
+#include "core/codec/image_file.h"
+
+#include <png.h>
+#include <turbojpeg.h>
+
+#include <algorithm>
+#include <cctype>
+#include <csetjmp>
+#include <cstring>
+#include <string>
+
+#include "core/util/error.h"
+
+namespace sv::codec {
+namespace {
+
+std::string Lower(std::string s) {
+  for (char& c : s)
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// ---- PNG -------------------------------------------------------------------------------------
+
+struct PngReader {
+  const std::uint8_t* data;
+  std::size_t size, pos;
+};
+void PngRead(png_structp png, png_bytep out, png_size_t n) {
+  auto* r = static_cast<PngReader*>(png_get_io_ptr(png));
+  if (r->size - r->pos < n) png_error(png, "truncated");
+  std::memcpy(out, r->data + r->pos, n);
+  r->pos += n;
+}
+void PngFail(png_structp png, png_const_charp) {
+  png_longjmp(png, 1);
+}
+void PngQuiet(png_structp, png_const_charp) {}
+
+cv::Mat DecodePng(const std::uint8_t* data, std::size_t size) {
+  PngReader reader{data, size, 0};
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, PngFail, PngQuiet);
+  if (!png) return {};
+  png_infop info = png_create_info_struct(png);
+  cv::Mat out;  // Declared before setjmp: assigned after it only.
+  std::vector<png_bytep> rows;
+  if (!info || setjmp(png_jmpbuf(png))) {
+    png_destroy_read_struct(&png, info ? &info : nullptr, nullptr);
+    return {};
+  }
+  png_set_read_fn(png, &reader, PngRead);
+  png_read_info(png, info);
+  const png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
+  const int color = png_get_color_type(png, info);
+  // The transforms of OpenCV's PNG decoder for IMREAD_COLOR: palette and low-bit grey expanded
+  // (png_set_expand, which also turns a tRNS chunk into alpha), 16 bits to their high byte,
+  // alpha dropped, grey to three channels, B G R order.
+  png_set_expand(png);
+  png_set_strip_16(png);
+  png_set_strip_alpha(png);
+  if (color == PNG_COLOR_TYPE_GRAY || color == PNG_COLOR_TYPE_GRAY_ALPHA) png_set_gray_to_rgb(png);
+  png_set_bgr(png);
+  png_set_interlace_handling(png);
+  png_read_update_info(png, info);
+  if (png_get_rowbytes(png, info) != std::size_t(w) * 3 || w > (1u << 30) || h > (1u << 30)) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    return {};
+  }
+  out.create(int(h), int(w), CV_8UC3);
+  rows.resize(h);
+  for (png_uint_32 y = 0; y < h; ++y)
+    rows[y] = out.ptr(int(y));
+  png_read_image(png, rows.data());
+  png_read_end(png, nullptr);
+  png_destroy_read_struct(&png, &info, nullptr);
+  return out;
+}
+
+std::vector<std::uint8_t> EncodePng(const cv::Mat& image) {
+  int color = 0, depth = 8;
+  switch (image.type()) {
+    case CV_8UC1:
+      color = PNG_COLOR_TYPE_GRAY;
+      break;
+    case CV_8UC3:
+      color = PNG_COLOR_TYPE_RGB;
+      break;
+    case CV_8UC4:
+      color = PNG_COLOR_TYPE_RGB_ALPHA;
+      break;
+    case CV_16UC1:
+      color = PNG_COLOR_TYPE_GRAY;
+      depth = 16;
+      break;
+    default:
+      throw InputError("PNG: cannot write an image of OpenCV type " + std::to_string(image.type()) +
+                       " (accepted: 8-bit grey, BGR, BGRA; 16-bit grey)");
+  }
+  std::vector<std::uint8_t> out;
+  std::vector<png_bytep> rows(std::size_t(image.rows));
+  for (int y = 0; y < image.rows; ++y)
+    rows[std::size_t(y)] = const_cast<png_bytep>(image.ptr(y));
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, PngFail, PngQuiet);
+  if (!png) throw std::runtime_error("png_create_write_struct failed");
+  png_infop info = png_create_info_struct(png);
+  if (!info || setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, info ? &info : nullptr);
+    throw std::runtime_error("libpng failed to encode a " + std::to_string(image.cols) + "x" +
+                             std::to_string(image.rows) + " image");
+  }
+  png_set_write_fn(
+      png, &out,
+      [](png_structp p, png_bytep d, png_size_t n) {
+        auto* o = static_cast<std::vector<std::uint8_t>*>(png_get_io_ptr(p));
+        o->insert(o->end(), d, d + n);
+      },
+      [](png_structp) {});
+  png_set_IHDR(png, info, png_uint_32(image.cols), png_uint_32(image.rows), depth, color,
+               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  // cv::imwrite's defaults for PNG: zlib level 1 with the run-length strategy.
+  png_set_compression_level(png, 1);
+  png_set_compression_strategy(png, Z_RLE);
+  png_write_info(png, info);
+  if (color != PNG_COLOR_TYPE_GRAY) png_set_bgr(png);
+  if (depth == 16) png_set_swap(png);  // Host (little-endian) samples; PNG stores big-endian.
+  png_write_image(png, rows.data());
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  return out;
+}
+
+// ---- JPEG ------------------------------------------------------------------------------------
+
+struct TurboJpeg {
+  tjhandle handle;
+  explicit TurboJpeg(bool compress) : handle(compress ? tjInitCompress() : tjInitDecompress()) {}
+  ~TurboJpeg() {
+    if (handle) tjDestroy(handle);
+  }
+};
+
+// The EXIF orientation (1..8) of a JPEG's APP1 segment; 1 when there is none.
+int ExifOrientation(const std::uint8_t* b, std::size_t n) {
+  std::size_t i = 2;
+  while (i + 4 <= n && b[i] == 0xFF) {
+    const std::uint8_t marker = b[i + 1];
+    if (marker == 0xDA || marker == 0xD9) break;  // Start of scan: no more metadata.
+    const std::size_t len = (std::size_t(b[i + 2]) << 8) | b[i + 3];
+    if (len < 2 || i + 2 + len > n) break;
+    const std::uint8_t* s = b + i + 4;
+    const std::size_t sn = len - 2;
+    if (marker == 0xE1 && sn >= 14 && std::memcmp(s, "Exif\0\0", 6) == 0) {
+      const std::uint8_t* t = s + 6;  // The TIFF header.
+      const std::size_t tn = sn - 6;
+      const bool le = t[0] == 'I' && t[1] == 'I';
+      if (!le && !(t[0] == 'M' && t[1] == 'M')) return 1;
+      const auto u16 = [&](std::size_t o) -> unsigned {
+        return le ? t[o] | (t[o + 1] << 8) : (t[o] << 8) | t[o + 1];
+      };
+      const auto u32 = [&](std::size_t o) -> std::size_t {
+        return le ? std::size_t(t[o]) | (std::size_t(t[o + 1]) << 8) |
+                        (std::size_t(t[o + 2]) << 16) | (std::size_t(t[o + 3]) << 24)
+                  : (std::size_t(t[o]) << 24) | (std::size_t(t[o + 1]) << 16) |
+                        (std::size_t(t[o + 2]) << 8) | std::size_t(t[o + 3]);
+      };
+      const std::size_t ifd = u32(4);
+      if (ifd + 2 > tn) return 1;
+      const unsigned entries = u16(ifd);
+      for (unsigned e = 0; e < entries; ++e) {
+        const std::size_t o = ifd + 2 + 12 * std::size_t(e);
+        if (o + 12 > tn) return 1;
+        if (u16(o) == 0x0112) {  // Orientation, SHORT.
+          const unsigned v = u16(o + 8);
+          return v >= 1 && v <= 8 ? int(v) : 1;
+        }
+      }
+      return 1;
+    }
+    i += 2 + len;
+  }
+  return 1;
+}
+
+// OpenCV's ExifTransform, case by case.
+void ApplyOrientation(int orientation, cv::Mat& img) {
+  switch (orientation) {
+    case 2:
+      cv::flip(img, img, 1);
+      break;
+    case 3:
+      cv::flip(img, img, -1);
+      break;
+    case 4:
+      cv::flip(img, img, 0);
+      break;
+    case 5:
+      cv::transpose(img, img);
+      break;
+    case 6:
+      cv::transpose(img, img);
+      cv::flip(img, img, 1);
+      break;
+    case 7:
+      cv::transpose(img, img);
+      cv::flip(img, img, -1);
+      break;
+    case 8:
+      cv::transpose(img, img);
+      cv::flip(img, img, 0);
+      break;
+    default:
+      break;
+  }
+}
+
+cv::Mat DecodeJpeg(const std::uint8_t* data, std::size_t size) {
+  thread_local TurboJpeg tj(false);
+  if (!tj.handle) return {};
+  int w = 0, h = 0, subsampling = 0, colorspace = 0;
+  auto* src = const_cast<unsigned char*>(data);
+  if (tjDecompressHeader3(tj.handle, src, static_cast<unsigned long>(size), &w, &h, &subsampling,
+                          &colorspace) != 0 ||
+      w <= 0 || h <= 0)
+    return {};
+  cv::Mat out;
+  // A warning (extraneous bytes, a premature end filled with grey) still gives a whole image, as
+  // libjpeg gives OpenCV; only errors refuse it.
+  const auto ok = [&](int rc) { return rc == 0 || tjGetErrorCode(tj.handle) == TJERR_WARNING; };
+  if (colorspace == TJCS_CMYK || colorspace == TJCS_YCCK) {
+    cv::Mat cmyk(h, w, CV_8UC4);
+    if (!ok(tjDecompress2(tj.handle, src, static_cast<unsigned long>(size), cmyk.data, w,
+                          int(cmyk.step[0]), h, TJPF_CMYK, 0)))
+      return {};
+    // OpenCV's icvCvt_CMYK2BGR_8u_C4C3R (Adobe's inverted CMYK, as libjpeg hands it out).
+    out.create(h, w, CV_8UC3);
+    for (int y = 0; y < h; ++y) {
+      const std::uint8_t* c = cmyk.ptr(y);
+      std::uint8_t* o = out.ptr(y);
+      for (int x = 0; x < w; ++x, c += 4, o += 3) {
+        const int k = c[3];
+        o[2] = std::uint8_t(k - ((255 - c[0]) * k >> 8));
+        o[1] = std::uint8_t(k - ((255 - c[1]) * k >> 8));
+        o[0] = std::uint8_t(k - ((255 - c[2]) * k >> 8));
+      }
+    }
+  } else {
+    out.create(h, w, CV_8UC3);
+    if (!ok(tjDecompress2(tj.handle, src, static_cast<unsigned long>(size), out.data, w,
+                          int(out.step[0]), h, TJPF_BGR, 0)))
+      return {};
+  }
+  ApplyOrientation(ExifOrientation(data, size), out);
+  return out;
+}
+
+std::vector<std::uint8_t> EncodeJpeg(const cv::Mat& image) {
+  if (image.type() != CV_8UC1 && image.type() != CV_8UC3)
+    throw InputError("JPEG: cannot write an image of OpenCV type " + std::to_string(image.type()) +
+                     " (accepted: 8-bit grey or BGR)");
+  thread_local TurboJpeg tj(true);
+  if (!tj.handle) throw std::runtime_error("tjInitCompress failed");
+  const bool grey = image.channels() == 1;
+  const int subsampling = grey ? TJSAMP_GRAY : TJSAMP_420;
+  std::vector<std::uint8_t> out(tjBufSize(image.cols, image.rows, subsampling));
+  unsigned char* buffer = out.data();
+  unsigned long size = out.size();
+  if (tjCompress2(tj.handle, image.data, image.cols, int(image.step[0]), image.rows,
+                  grey ? TJPF_GRAY : TJPF_BGR, &buffer, &size, subsampling, 95,
+                  TJFLAG_NOREALLOC) != 0)
+    throw std::runtime_error(std::string("TurboJPEG: ") + tjGetErrorStr2(tj.handle));
+  out.resize(size);
+  return out;
+}
+
+// ---- PNM -------------------------------------------------------------------------------------
+
+// P2 / P3 (ASCII) and P5 / P6 (binary) with maxval 1..65535.
+cv::Mat DecodePnm(const std::uint8_t* b, std::size_t n) {
+  if (n < 3 || b[0] != 'P') return {};
+  const char kind = char(b[1]);
+  if (kind != '2' && kind != '3' && kind != '5' && kind != '6') return {};
+  const int channels = kind == '3' || kind == '6' ? 3 : 1;
+  std::size_t i = 2;
+  const auto skip = [&] {
+    for (;;) {
+      while (i < n && std::isspace(b[i]))
+        ++i;
+      if (i < n && b[i] == '#') {
+        while (i < n && b[i] != '\n')
+          ++i;
+        continue;
+      }
+      return;
+    }
+  };
+  const auto number = [&](long long* v) {
+    skip();
+    if (i >= n || !std::isdigit(b[i])) return false;
+    *v = 0;
+    while (i < n && std::isdigit(b[i]) && *v < (1ll << 31))
+      *v = *v * 10 + (b[i++] - '0');
+    return true;
+  };
+  long long w = 0, h = 0, maxval = 0;
+  if (!number(&w) || !number(&h) || !number(&maxval)) return {};
+  if (w <= 0 || h <= 0 || w > (1 << 30) || h > (1 << 30) || maxval <= 0 || maxval > 65535)
+    return {};
+  const bool binary = kind == '5' || kind == '6';
+  if (binary) {
+    if (i >= n || !std::isspace(b[i])) return {};
+    ++i;  // Exactly one whitespace character before the samples.
+  }
+  const std::size_t samples = std::size_t(w) * std::size_t(h) * std::size_t(channels);
+  const std::size_t bytes_per = maxval > 255 ? 2 : 1;
+  if (binary && n - i < samples * bytes_per) return {};
+  cv::Mat out(int(h), int(w), CV_8UC3);
+  const auto scale = [maxval](long long v) {
+    if (v > maxval) v = maxval;
+    return std::uint8_t(maxval == 255 ? v : (v * 255 + maxval / 2) / maxval);
+  };
+  for (int y = 0; y < h; ++y) {
+    std::uint8_t* o = out.ptr(y);
+    for (int x = 0; x < w; ++x, o += 3) {
+      std::uint8_t c[3];
+      for (int k = 0; k < channels; ++k) {
+        long long v = 0;
+        if (binary) {
+          v = bytes_per == 2 ? (long long(b[i]) << 8) | b[i + 1] : b[i];
+          i += bytes_per;
+        } else if (!number(&v)) {
+          return {};
+        }
+        c[k] = scale(v);
+      }
+      if (channels == 1) c[1] = c[2] = c[0];
+      o[0] = c[2];  // RGB in the file, BGR here.
+      o[1] = c[1];
+      o[2] = c[0];
+    }
+  }
+  return out;
+}
+
+std::vector<std::uint8_t> EncodePnm(const cv::Mat& image, bool colour) {
+  if (image.type() != (colour ? CV_8UC3 : CV_8UC1))
+    throw InputError(std::string(colour ? "PPM" : "PGM") +
+                     ": cannot write an image of OpenCV type " + std::to_string(image.type()) +
+                     " (accepted: " + (colour ? "8-bit BGR)" : "8-bit grey)"));
+  const std::string header = std::string(colour ? "P6\n" : "P5\n") + std::to_string(image.cols) +
+                             " " + std::to_string(image.rows) + "\n255\n";
+  std::vector<std::uint8_t> out(header.begin(), header.end());
+  for (int y = 0; y < image.rows; ++y) {
+    const std::uint8_t* p = image.ptr(y);
+    if (!colour) {
+      out.insert(out.end(), p, p + image.cols);
+      continue;
+    }
+    for (int x = 0; x < image.cols; ++x, p += 3) {
+      out.push_back(p[2]);
+      out.push_back(p[1]);
+      out.push_back(p[0]);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+cv::Mat DecodeImageBgr(const void* data, std::size_t size) {
+  const auto* b = static_cast<const std::uint8_t*>(data);
+  if (size >= 8 && std::memcmp(b, "\x89PNG\r\n\x1a\n", 8) == 0) return DecodePng(b, size);
+  if (size >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return DecodeJpeg(b, size);
+  if (size >= 2 && b[0] == 'P') return DecodePnm(b, size);
+  return {};
+}
+
+std::vector<std::uint8_t> EncodeImageFile(const cv::Mat& image, const std::string& extension) {
+  if (image.empty()) throw InputError("cannot write an empty image");
+  const std::string ext = Lower(extension);
+  if (ext == ".png") return EncodePng(image);
+  if (ext == ".jpg" || ext == ".jpeg") return EncodeJpeg(image);
+  if (ext == ".pgm") return EncodePnm(image, false);
+  if (ext == ".ppm") return EncodePnm(image, true);
+  throw InputError("cannot write an image file with extension \"" + extension +
+                   "\" (accepted: .png, .jpg, .jpeg, .pgm, .ppm)");
+}
+
+}  // namespace sv::codec
