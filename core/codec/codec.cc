@@ -128,15 +128,14 @@ std::vector<std::uint8_t> EncodeJpegNative(const cv::Mat& bgr, const EncodeOptio
 
 detail::OpenCvEncodeFn g_opencv_encode = nullptr;
 
-std::vector<std::uint8_t> EncodeOpenCv(const cv::Mat& image, const char* ext,
-                                       const std::vector<int>& params) {
+std::vector<std::uint8_t> EncodeOpenCv(const cv::Mat& image, const char* ext, int level) {
   if (!g_opencv_encode)
     throw InputError(
         "the OpenCV encoders are not linked into this program (they pull OpenCV imgcodecs in; "
         "only the benchmark and tests that compare them call codec::RegisterOpenCvEncoders): "
         "use the native codec",
         "codec");
-  return g_opencv_encode(image, ext, params);
+  return g_opencv_encode(image, ext, level);
 }
 
 }  // namespace
@@ -246,8 +245,8 @@ std::vector<std::uint8_t> EncodeImage(const cv::Mat& bgra, const EncodeOptions& 
     if (native) return EncodePngNative(bgra, options);
     // OpenCV's own default is level 1 with the Z_RLE strategy; passing any level explicitly
     // switches it to the default strategy, which is slower, so level 1 passes nothing.
-    if (options.png_compression == 1) return EncodeOpenCv(bgra, ".png", {});
-    return EncodeOpenCv(bgra, ".png", {cv::IMWRITE_PNG_COMPRESSION, options.png_compression});
+    if (options.png_compression == 1) return EncodeOpenCv(bgra, ".png", -1);
+    return EncodeOpenCv(bgra, ".png", options.png_compression);
   }
   const cv::Mat bgr = FlattenOnBackground(bgra, options.background);
   if (native) return EncodeJpegNative(bgr, options);
@@ -256,7 +255,7 @@ std::vector<std::uint8_t> EncodeImage(const cv::Mat& bgra, const EncodeOptions& 
     throw InputError("JPEG 4:4:4 (no chroma subsampling) needs the native codec, not opencv",
                      "codec");
   }
-  return EncodeOpenCv(bgr, ".jpg", {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality});
+  return EncodeOpenCv(bgr, ".jpg", options.jpeg_quality);
 }
 
 }  // namespace sv::codec

@@ -2,6 +2,7 @@
 
 #include <png.h>
 #include <turbojpeg.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cctype>
@@ -325,7 +326,7 @@ cv::Mat DecodePnm(const std::uint8_t* b, std::size_t n) {
       for (int k = 0; k < channels; ++k) {
         long long v = 0;
         if (binary) {
-          v = bytes_per == 2 ? (long long(b[i]) << 8) | b[i + 1] : b[i];
+          v = bytes_per == 2 ? (static_cast<long long>(b[i]) << 8) | b[i + 1] : b[i];
           i += bytes_per;
         } else if (!number(&v)) {
           return {};

@@ -14,8 +14,9 @@ namespace sv::codec {
 void RegisterOpenCvEncoders();
 
 namespace detail {
+// `level`: the JPEG quality for ".jpg", the zlib level for ".png"; -1: OpenCV's default.
 using OpenCvEncodeFn = std::vector<std::uint8_t> (*)(const cv::Mat& image, const char* ext,
-                                                     const std::vector<int>& params);
+                                                     int level);
 void SetOpenCvEncoder(OpenCvEncodeFn encode);  // Defined in codec.cc.
 }  // namespace detail
 
