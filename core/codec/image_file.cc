@@ -38,18 +38,19 @@ void PngFail(png_structp png, png_const_charp) {
 }
 void PngQuiet(png_structp, png_const_charp) {}
 
-cv::Mat DecodePng(const std::uint8_t* data, std::size_t size) {
-  PngReader reader{data, size, 0};
-  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, PngFail, PngQuiet);
-  if (!png) return {};
-  png_infop info = png_create_info_struct(png);
-  cv::Mat out;  // Declared before setjmp: assigned after it only.
-  std::vector<png_bytep> rows;
-  if (!info || setjmp(png_jmpbuf(png))) {
-    png_destroy_read_struct(&png, info ? &info : nullptr, nullptr);
-    return {};
-  }
-  png_set_read_fn(png, &reader, PngRead);
+// As PngWriteJob below: the decoder's state, reached only through a pointer across the setjmp.
+struct PngReadJob {
+  png_structp png;
+  png_infop info;
+  PngReader* reader;
+  cv::Mat* out;
+  std::vector<png_bytep>* rows;
+};
+bool RunPngRead(const PngReadJob* job) {
+  if (setjmp(png_jmpbuf(job->png))) return false;
+  png_structp png = job->png;
+  png_infop info = job->info;
+  png_set_read_fn(png, job->reader, PngRead);
   png_read_info(png, info);
   const png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
   const int color = png_get_color_type(png, info);
@@ -63,40 +64,86 @@ cv::Mat DecodePng(const std::uint8_t* data, std::size_t size) {
   png_set_bgr(png);
   png_set_interlace_handling(png);
   png_read_update_info(png, info);
-  if (png_get_rowbytes(png, info) != std::size_t(w) * 3 || w > (1u << 30) || h > (1u << 30)) {
-    png_destroy_read_struct(&png, &info, nullptr);
-    return {};
-  }
-  out.create(int(h), int(w), CV_8UC3);
-  rows.resize(h);
+  if (png_get_rowbytes(png, info) != std::size_t(w) * 3 || w > (1u << 30) || h > (1u << 30))
+    return false;
+  job->out->create(int(h), int(w), CV_8UC3);
+  job->rows->resize(h);
   for (png_uint_32 y = 0; y < h; ++y)
-    rows[y] = out.ptr(int(y));
-  png_read_image(png, rows.data());
+    (*job->rows)[y] = job->out->ptr(int(y));
+  png_read_image(png, job->rows->data());
   png_read_end(png, nullptr);
-  png_destroy_read_struct(&png, &info, nullptr);
-  return out;
+  return true;
 }
 
-std::vector<std::uint8_t> EncodePng(const cv::Mat& image) {
-  int color = 0, depth = 8;
+cv::Mat DecodePng(const std::uint8_t* data, std::size_t size) {
+  PngReader reader{data, size, 0};
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, PngFail, PngQuiet);
+  if (!png) return {};
+  png_infop info = png_create_info_struct(png);
+  cv::Mat out;
+  std::vector<png_bytep> rows;
+  const PngReadJob job{png, info, &reader, &out, &rows};
+  const bool ok = info && RunPngRead(&job);
+  png_destroy_read_struct(&png, info ? &info : nullptr, nullptr);
+  return ok ? out : cv::Mat();
+}
+
+// How a cv::Mat type is written as PNG.
+struct PngLayout {
+  int color, depth;
+};
+PngLayout PngLayoutOf(const cv::Mat& image) {
   switch (image.type()) {
     case CV_8UC1:
-      color = PNG_COLOR_TYPE_GRAY;
-      break;
+      return {PNG_COLOR_TYPE_GRAY, 8};
     case CV_8UC3:
-      color = PNG_COLOR_TYPE_RGB;
-      break;
+      return {PNG_COLOR_TYPE_RGB, 8};
     case CV_8UC4:
-      color = PNG_COLOR_TYPE_RGB_ALPHA;
-      break;
+      return {PNG_COLOR_TYPE_RGB_ALPHA, 8};
     case CV_16UC1:
-      color = PNG_COLOR_TYPE_GRAY;
-      depth = 16;
-      break;
+      return {PNG_COLOR_TYPE_GRAY, 16};
     default:
       throw InputError("PNG: cannot write an image of OpenCV type " + std::to_string(image.type()) +
                        " (accepted: 8-bit grey, BGR, BGRA; 16-bit grey)");
   }
+}
+
+// Everything libpng may longjmp out of, reached only through this struct: no local of the caller
+// is live across the setjmp (a local changed between setjmp and longjmp is indeterminate after
+// it, and GCC's -Wclobbered flags every one that might be kept in a register).
+struct PngWriteJob {
+  png_structp png;
+  png_infop info;
+  const cv::Mat* image;
+  PngLayout layout;
+  png_bytep* rows;
+  std::vector<std::uint8_t>* out;
+};
+void PngWriteBytes(png_structp png, png_bytep data, png_size_t n) {
+  auto* out = static_cast<std::vector<std::uint8_t>*>(png_get_io_ptr(png));
+  out->insert(out->end(), data, data + n);
+}
+void PngFlush(png_structp) {}
+bool RunPngWrite(const PngWriteJob* job) {
+  if (setjmp(png_jmpbuf(job->png))) return false;
+  png_set_write_fn(job->png, job->out, PngWriteBytes, PngFlush);
+  png_set_IHDR(job->png, job->info, png_uint_32(job->image->cols), png_uint_32(job->image->rows),
+               job->layout.depth, job->layout.color, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  // cv::imwrite's defaults for PNG: zlib level 1 with the run-length strategy.
+  png_set_compression_level(job->png, 1);
+  png_set_compression_strategy(job->png, Z_RLE);
+  png_write_info(job->png, job->info);
+  if (job->layout.color != PNG_COLOR_TYPE_GRAY) png_set_bgr(job->png);
+  // Host (little-endian) samples; PNG stores big-endian.
+  if (job->layout.depth == 16) png_set_swap(job->png);
+  png_write_image(job->png, job->rows);
+  png_write_end(job->png, nullptr);
+  return true;
+}
+
+std::vector<std::uint8_t> EncodePng(const cv::Mat& image) {
+  const PngLayout layout = PngLayoutOf(image);
   std::vector<std::uint8_t> out;
   std::vector<png_bytep> rows(std::size_t(image.rows));
   for (int y = 0; y < image.rows; ++y)
@@ -104,29 +151,12 @@ std::vector<std::uint8_t> EncodePng(const cv::Mat& image) {
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, PngFail, PngQuiet);
   if (!png) throw std::runtime_error("png_create_write_struct failed");
   png_infop info = png_create_info_struct(png);
-  if (!info || setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, info ? &info : nullptr);
+  const PngWriteJob job{png, info, &image, layout, rows.data(), &out};
+  const bool ok = info && RunPngWrite(&job);
+  png_destroy_write_struct(&png, info ? &info : nullptr);
+  if (!ok)
     throw std::runtime_error("libpng failed to encode a " + std::to_string(image.cols) + "x" +
                              std::to_string(image.rows) + " image");
-  }
-  png_set_write_fn(
-      png, &out,
-      [](png_structp p, png_bytep d, png_size_t n) {
-        auto* o = static_cast<std::vector<std::uint8_t>*>(png_get_io_ptr(p));
-        o->insert(o->end(), d, d + n);
-      },
-      [](png_structp) {});
-  png_set_IHDR(png, info, png_uint_32(image.cols), png_uint_32(image.rows), depth, color,
-               PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  // cv::imwrite's defaults for PNG: zlib level 1 with the run-length strategy.
-  png_set_compression_level(png, 1);
-  png_set_compression_strategy(png, Z_RLE);
-  png_write_info(png, info);
-  if (color != PNG_COLOR_TYPE_GRAY) png_set_bgr(png);
-  if (depth == 16) png_set_swap(png);  // Host (little-endian) samples; PNG stores big-endian.
-  png_write_image(png, rows.data());
-  png_write_end(png, nullptr);
-  png_destroy_write_struct(&png, &info);
   return out;
 }
 
