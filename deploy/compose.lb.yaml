@@ -4,7 +4,8 @@
 #   curl -i http://localhost:8080/v1/scenes/demo    # X-Sparseview-Replica names who answered
 # A PUT or DELETE on any replica is served by all of them within about a second (the store's
 # generation file; server/http/scene_store.h). Checked offline by ctest (deploy_compose_config,
-# deploy_nginx_config); the same nginx configuration runs for real in deploy_lb_test.
+# deploy_nginx_config); the same nginx configuration runs for real in deploy_scale_out_test
+# (Balancer.*).
 
 x-replica: &replica
   build:

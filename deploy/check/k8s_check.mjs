@@ -11,7 +11,7 @@
 //  4. the deployment's own rules (what README "Deploy" promises): probes on /healthz and
 //     /readyz, a grace period longer than preStop sleep + --drain-timeout, requests = limits and
 //     LP_NUM_THREADS = the CPU limit on CPU nodes, a GPU limit with toleration and node selector
-//     on GPU nodes, memory limit >= --max-scene-memory + the stated overhead, and an HPA whose
+//     (and no NVIDIA_VISIBLE_DEVICES of its own) on GPU nodes, memory limit >= --max-scene-memory + the stated overhead, and an HPA whose
 //     pods metric is the one the prometheus-adapter rule serves.
 // --self-test: breaks rendered objects on purpose (unknown field, wrong type, missing required
 // field, bad quantity, broken rules) and fails unless each one is caught.
@@ -78,23 +78,36 @@ function validateSchemas(items) {
 }
 
 // Unknown fields: one TypeScript declaration per object, compiled with the models' interfaces.
-function checkUnknownFields(items) {
+// `sets` are lists of objects checked independently (the self-test's mutated copies) in one
+// compilation, which is most of this check's time; returns one list of error strings per set.
+function checkUnknownFieldsOfSets(sets) {
   const dir = fs.mkdtempSync(path.join(os.tmpdir(), "sv-k8s-check-"));
   const file = path.join(dir, "objects.ts");
   const lines = [];
   const lineOf = [];
-  items.forEach((item, i) => {
-    const o = item.object;
+  const aliases = new Map();  // "module#kind" -> the imported type's alias.
+  const typeOf = (o) => {
     const mod = modelPath(o?.apiVersion, o?.kind);
-    if (!mod) return;
-    lines.push(`import type { I${o.kind} as T${i} } from ${JSON.stringify(require.resolve(mod).replace(/\.js$/, ""))};`);
-  });
-  items.forEach((item, i) => {
-    const o = item.object;
-    if (!modelPath(o?.apiVersion, o?.kind)) return;
-    lineOf[lines.length] = item;
-    lines.push(`export const o${i}: T${i} = ${JSON.stringify(o)};`);
-  });
+    if (!mod) return null;
+    const key = `${mod}#${o.kind}`;
+    if (!aliases.has(key)) {
+      const alias = `T${aliases.size}`;
+      aliases.set(key, alias);
+      lines.push(`import type { I${o.kind} as ${alias} } from ${JSON.stringify(require.resolve(mod).replace(/\.js$/, ""))};`);
+    }
+    return aliases.get(key);
+  };
+  const declarations = [];
+  sets.forEach((items, s) =>
+    items.forEach((item, i) => {
+      const type = typeOf(item.object);
+      if (type) declarations.push({ set: s, item, text: `export const o${s}_${i}: ${type} = ${JSON.stringify(item.object)};` });
+    }),
+  );
+  for (const d of declarations) {
+    lineOf[lines.length] = d;
+    lines.push(d.text);
+  }
   fs.writeFileSync(file, lines.join("\n") + "\n");
   const program = ts.createProgram([file], {
     noEmit: true,
@@ -105,18 +118,21 @@ function checkUnknownFields(items) {
     moduleResolution: ts.ModuleResolutionKind.Node10,
     types: [],
   });
-  const errors = [];
+  const errors = sets.map(() => []);
   for (const d of ts.getPreEmitDiagnostics(program)) {
     const text = ts.flattenDiagnosticMessageText(d.messageText, " ");
-    if (!d.file || path.resolve(d.file.fileName) !== path.resolve(file)) {
-      errors.push(`type check: ${text}`);
+    const { line, character } =
+      d.file && path.resolve(d.file.fileName) === path.resolve(file)
+        ? d.file.getLineAndCharacterOfPosition(d.start ?? 0)
+        : { line: -1, character: 0 };
+    const decl = lineOf[line];
+    if (!decl) {
+      for (const e of errors) e.push(`type check: ${text}`);  // Not about one object: every set.
       continue;
     }
-    const { line, character } = d.file.getLineAndCharacterOfPosition(d.start ?? 0);
-    const item = lineOf[line];
     // The JSON path to the offending field: the keys still open at that column.
     const prefix = lines[line].slice(lines[line].indexOf("= ") + 2, character);
-    errors.push(`${item ? name(item) : "?"}: ${text} (in ${jsonPath(prefix)})`);
+    errors[decl.set].push(`${name(decl.item)}: ${text} (in ${jsonPath(prefix)})`);
   }
   fs.rmSync(dir, { recursive: true, force: true });
   return errors;
@@ -261,6 +277,9 @@ function checkRules(items) {
       if (!pod.nodeSelector || !Object.keys(pod.nodeSelector).length) errors.push(`${where}: no node selector`);
       if (!/graphics/.test(env.NVIDIA_DRIVER_CAPABILITIES ?? ""))
         errors.push(`${where}: NVIDIA_DRIVER_CAPABILITIES must include graphics (EGL)`);
+      // The device plugin says which GPU the pod got; "all" would expose every GPU of the node.
+      if ("NVIDIA_VISIBLE_DEVICES" in env)
+        errors.push(`${where}: NVIDIA_VISIBLE_DEVICES must be left to the device plugin`);
     } else {
       errors.push(`${where}: label app.kubernetes.io/variant must be cpu or gpu`);
     }
@@ -271,14 +290,16 @@ function checkRules(items) {
   return errors;
 }
 
-function checkAll(items) {
-  return [...validateSchemas(items), ...checkUnknownFields(items), ...checkRules(items)];
+function checkAll(items, unknownFieldErrors = checkUnknownFieldsOfSets([items])[0]) {
+  return [...validateSchemas(items), ...unknownFieldErrors, ...checkRules(items)];
 }
 
 // Mutations that must each be caught.
 function selfTest(items) {
   const clone = () => items.map((i) => ({ source: i.source, object: structuredClone(i.object) }));
   const deployment = (objs) => objs.find((i) => i.object.kind === "Deployment").object;
+  const gpuDeployment = (objs) =>
+    objs.find((i) => i.object.kind === "Deployment" && i.object.metadata?.labels?.["app.kubernetes.io/variant"] === "gpu").object;
   const mutations = [
     ["unknown field in a container", (o) => (deployment(o).spec.template.spec.containers[0].livenesProbe = {})],
     ["unknown field at the top of a spec", (o) => (deployment(o).spec.replica = 3)],
@@ -288,15 +309,20 @@ function selfTest(items) {
     ["unknown kind", (o) => (o[0].object.kind = "Deploymnt")],
     ["grace period too short", (o) => (deployment(o).spec.template.spec.terminationGracePeriodSeconds = 10)],
     ["readiness on /healthz", (o) => (deployment(o).spec.template.spec.containers[0].readinessProbe.httpGet.path = "/healthz")],
+    ["every GPU of the node", (o) => gpuDeployment(o).spec.template.spec.containers[0].env.push({ name: "NVIDIA_VISIBLE_DEVICES", value: "all" })],
     ["memory limit below the budget", (o) => (deployment(o).spec.template.spec.containers[0].resources.limits.memory = "512Mi")],
   ];
   const failures = [];
-  const clean = checkAll(items);
-  if (clean.length) failures.push(`the unmodified objects do not pass: ${clean.join("; ")}`);
-  for (const [what, mutate] of mutations) {
+  const mutated = mutations.map(([, mutate]) => {
     const objs = clone();
     mutate(objs);
-    const errors = checkAll(objs);
+    return objs;
+  });
+  const unknown = checkUnknownFieldsOfSets([items, ...mutated]);
+  const clean = checkAll(items, unknown[0]);
+  if (clean.length) failures.push(`the unmodified objects do not pass: ${clean.join("; ")}`);
+  for (const [m, [what]] of mutations.entries()) {
+    const errors = checkAll(mutated[m], unknown[m + 1]);
     if (!errors.length) failures.push(`not caught: ${what}`);
     else console.log(`caught ${what}: ${errors[0]}`);
   }

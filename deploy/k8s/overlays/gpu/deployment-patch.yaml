@@ -2,6 +2,8 @@
 # follows the limit). The toleration admits the pod to nodes tainted for GPU work, the node
 # selector (NVIDIA GPU feature discovery's label) keeps it off nodes without one.
 # NVIDIA_DRIVER_CAPABILITIES must include graphics, or the toolkit does not mount the EGL driver.
+# NVIDIA_VISIBLE_DEVICES is left to the device plugin: set to "all" here, it would hand the pod
+# every GPU of the node, not the one allocated to it.
 apiVersion: apps/v1
 kind: Deployment
 metadata:
@@ -31,8 +33,6 @@ spec:
               value: egl
             - name: NVIDIA_DRIVER_CAPABILITIES
               value: graphics,utility,compute
-            - name: NVIDIA_VISIBLE_DEVICES
-              value: all
           resources:
             requests:
               cpu: "4"
