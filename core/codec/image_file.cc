@@ -295,9 +295,11 @@ std::vector<std::uint8_t> EncodeJpeg(const cv::Mat& image) {
   std::vector<std::uint8_t> out(tjBufSize(image.cols, image.rows, subsampling));
   unsigned char* buffer = out.data();
   unsigned long size = out.size();
+  // cv::imwrite's JPEG: quality 95, 4:2:0, and libjpeg's accurate integer DCT (TurboJPEG's
+  // default is the fast one, which gives other pixels): with these, the same bytes.
   if (tjCompress2(tj.handle, image.data, image.cols, int(image.step[0]), image.rows,
                   grey ? TJPF_GRAY : TJPF_BGR, &buffer, &size, subsampling, 95,
-                  TJFLAG_NOREALLOC) != 0)
+                  TJFLAG_NOREALLOC | TJFLAG_ACCURATEDCT) != 0)
     throw std::runtime_error(std::string("TurboJPEG: ") + tjGetErrorStr2(tj.handle));
   out.resize(size);
   return out;

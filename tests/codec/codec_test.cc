@@ -3,14 +3,13 @@
 // background colour there.
 #include "core/codec/codec.h"
 
-#include "core/codec/opencv_encoders.h"
-
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "core/codec/opencv_encoders.h"
 #include "core/util/error.h"
 #include "tests/testing/testing.h"
 

@@ -146,14 +146,16 @@ TEST(ImageFile, WrittenFilesReadBackAsTheSamePixels) {
     ASSERT_EQ(back.type(), m.type()) << ext << " " << type;
     EXPECT_EQ(cv::norm(back, m, cv::NORM_INF), 0.0) << ext << " " << type;
   }
-  // JPEG is lossy: close, at imwrite's quality 95.
+  // JPEG is lossy: the bytes cv::imwrite wrote (quality 95, 4:2:0, the accurate integer DCT),
+  // colour and grey.
   const cv::Mat m = Picture(CV_8UC3, 64, 48);
-  cv::Mat smooth;
-  cv::GaussianBlur(m, smooth, cv::Size(5, 5), 2.0);
-  const auto jpg = EncodeImageFile(smooth, ".jpg");
-  const cv::Mat back = DecodeImageBgr(jpg.data(), jpg.size());
-  ASSERT_EQ(back.size(), smooth.size());
-  EXPECT_LT(cv::norm(back, smooth, cv::NORM_L1) / double(smooth.total() * 3), 3.0);
+  for (const cv::Mat& image : {m, Picture(CV_8UC1, 64, 48)}) {
+    cv::Mat smooth;
+    cv::GaussianBlur(image, smooth, cv::Size(5, 5), 2.0);
+    const auto jpg = EncodeImageFile(smooth, ".jpg");
+    EXPECT_EQ(jpg, CvEncode(smooth, ".jpg")) << "channels " << image.channels();
+    EXPECT_EQ(DecodeImageBgr(jpg.data(), jpg.size()).size(), smooth.size());
+  }
   EXPECT_THROW(EncodeImageFile(m, ".tif"), InputError);
   EXPECT_THROW(EncodeImageFile(Picture(CV_8UC3), ".pgm"), InputError);
   EXPECT_THROW(EncodeImageFile(cv::Mat(), ".png"), InputError);
