@@ -506,9 +506,20 @@ SceneStore::PutResult SceneStore::Commit(const std::string& name, const fs::path
   std::lock_guard<std::recursive_mutex> commit(commit_mutex_);
   // Our hold on the new version exists before its directory does, so that no replica's sweep
   // takes it for garbage between the rename and the link.
-  FdLock ref{::open(RefPath(final_dir).c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0644)};
-  if (ref.fd < 0 || ::flock(ref.fd, LOCK_SH) != 0)
-    throw std::runtime_error("cannot create " + RefPath(final_dir).string() + ": " + Errno());
+  // Another replica's sweep may take the new .ref for a leftover between its creation and the
+  // flock (no directory yet) and unlink it: then the lock is on a file nobody else can find, and
+  // the version would be invisible to them. Create it again until the lock is on the file there.
+  FdLock ref;
+  for (int attempt = 0; ref.fd < 0 || !StillAt(ref.fd, RefPath(final_dir)); ++attempt) {
+    if (ref.fd >= 0) ::close(ref.fd);
+    ref.fd = -1;
+    if (attempt == 10)
+      throw std::runtime_error("cannot create " + RefPath(final_dir).string() +
+                               ": another process keeps removing it");
+    ref.fd = ::open(RefPath(final_dir).c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (ref.fd < 0 || ::flock(ref.fd, LOCK_SH) != 0)
+      throw std::runtime_error("cannot create " + RefPath(final_dir).string() + ": " + Errno());
+  }
   FdLock scene_lock{LockFile(locks_dir_ / (name + ".lock"), LOCK_EX)};
   if (::rename(staging.c_str(), final_dir.c_str()) != 0) {
     const std::string err = Errno();
@@ -675,9 +686,12 @@ void SceneStore::StartSync() {
 void SceneStore::SyncLoop() {
   // inotify on the data directory: `generation` is renamed into it after every change. NFS
   // delivers no events for other hosts' writes, hence the poll as well.
-  const int in = ::inotify_init1(IN_CLOEXEC | IN_NONBLOCK);
+  int in = ::inotify_init1(IN_CLOEXEC | IN_NONBLOCK);
   if (in >= 0 && ::inotify_add_watch(in, options_.data_dir.c_str(), IN_MOVED_TO) < 0) {
     ::close(in);
+    in = -1;  // Not polled below (a closed descriptor's number may be reused by then).
+  }
+  if (in < 0) {
     log_.Warn("inotify unavailable on the data directory; polling only",
               {{"interval_s", options_.sync_interval_s}});
   }
