@@ -300,9 +300,16 @@ void SceneStore::LoadAllAtStart() {
       if (scenes_.count(name)) continue;  // The demo, committed above.
     }
     const auto t0 = std::chrono::steady_clock::now();
+    std::string id;
     try {
-      const std::string id = LinkedVersion(name);
-      if (id.empty()) continue;  // Removed meanwhile by another replica.
+      id = LinkedVersion(name);
+    } catch (const std::exception& e) {
+      // Placed there by hand: left for the operator, not a scene that failed to load.
+      log_.Error("scene skipped", {{"scene", name}, {"error", e.what()}});
+      continue;
+    }
+    if (id.empty()) continue;  // Removed meanwhile by another replica.
+    try {
       SceneSnapshot v = OpenVersion(name, id);
       if (!v) continue;
       bool room = false;
@@ -331,6 +338,7 @@ void SceneStore::LoadAllAtStart() {
     } catch (const std::exception& e) {
       std::lock_guard<std::mutex> lock(mutex_);
       ++load_failures_;
+      broken_[name] = id;
       log_.Error("scene skipped: it does not load", {{"scene", name}, {"error", e.what()}});
     }
   }
@@ -553,9 +561,12 @@ SceneStore::PutResult SceneStore::Commit(const std::string& name, const fs::path
 
   auto v = std::make_shared<SceneVersion>(name, final_dir, std::move(p.meta), ref.fd);
   ref.fd = -1;
-  result.created = previous.empty();
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    // Created, unless it replaces a version that loads (a broken one was never served).
+    auto b = broken_.find(name);
+    result.created = previous.empty() || (b != broken_.end() && b->second == previous);
+    if (b != broken_.end()) broken_.erase(b);
     ReplaceLocked(name, v, &old);
     SetLoadedLocked(*v, std::move(p.loaded));
     EvictLocked(v.get());
@@ -591,6 +602,7 @@ bool SceneStore::Remove(const std::string& name) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     ReplaceLocked(name, nullptr, &old);
+    broken_.erase(name);
   }
   if (!previous.empty() && previous != "?" && (!old || old->dir().filename() != previous))
     TryCollectVersion(versions_dir_ / previous);
@@ -630,6 +642,13 @@ void SceneStore::SyncNameLocked(const std::string& name) {
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = scenes_.find(name);
     if (it != scenes_.end()) current = it->second;
+    // A version that did not load is not tried again (every request for its name would); a new
+    // version, or none, forgets it.
+    auto b = broken_.find(name);
+    if (b != broken_.end()) {
+      if (!id.empty() && b->second == id) return;
+      broken_.erase(b);
+    }
   }
   if (current && current->dir().filename() == id) return;
   SceneSnapshot v;
@@ -639,6 +658,7 @@ void SceneStore::SyncNameLocked(const std::string& name) {
     } catch (const std::exception& e) {
       std::lock_guard<std::mutex> lock(mutex_);
       ++load_failures_;
+      broken_[name] = id;
       log_.Error("scene skipped: it does not load", {{"scene", name}, {"error", e.what()}});
     }
     if (!v && !current) return;  // Superseded again meanwhile: the next sync sees the newer one.

@@ -230,6 +230,7 @@ class SceneStore {
 
   mutable std::mutex mutex_;  // scenes_, LRU state, counters.
   std::map<std::string, SceneSnapshot> scenes_;
+  std::map<std::string, std::string> broken_;  // Name -> the linked version that did not load.
   std::uint64_t tick_ = 0;
   std::size_t loaded_bytes_ = 0;
   std::uint64_t loads_ = 0, evictions_ = 0, load_failures_ = 0, syncs_ = 0;
