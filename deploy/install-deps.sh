@@ -70,6 +70,14 @@ else
 fi
 
 if $with_npm; then
+  # kubectl is no Debian 12 package that can render deploy/k8s: its kubernetes-client 1.20 embeds
+  # kustomize v2, which refuses the overlays' `labels` (kustomize >= 4.1). This machine kind ships
+  # a current kubectl; elsewhere the deploy_kustomize_* and deploy_k8s_schema* tests need one.
+  if ! kubectl version --client 2>/dev/null | grep -Eq "Kustomize Version: v([4-9]|[1-9][0-9])"; then
+    echo "install-deps: warning: no kubectl with kustomize v4+ on PATH (deploy_kustomize_* and" \
+      "deploy_k8s_schema* tests need it; Debian 12's kubernetes-client 1.20 is too old)" >&2
+  fi
+
   # npm ci only when the lock file changed since the last install (a stamp in node_modules/).
   check_dir=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/check
   lock_sum=$(sha256sum "$check_dir/package-lock.json" | cut -d' ' -f1)
