@@ -8,7 +8,7 @@
 # that overhead (README, "Deploy"; deploy/k8s/overlays/*).
 #   bench/serve_memory.sh                        # 12 scenes of 10 views, budget 100 MB, 3 rounds
 #   options: --scenes N --views N --budget MB --rounds N --workers N --bin PATH
-#            --max-overhead MB   exit 1 when the peak RSS exceeds budget + this (ctest uses it)
+#            --max-overhead MB   exit 1 when the peak RSS exceeds budget + this (manifests: 384)
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bin="$root/build/bin/sparseview"
