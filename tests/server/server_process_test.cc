@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <fstream>
@@ -23,6 +24,23 @@ namespace sv::testing {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Nothing of an upload is left in <data>/tmp: it holds only the running replica's own staging
+// directory, empty, and the lock file that marks it live (server/http/scene_store.h).
+::testing::AssertionResult OnlyAnEmptyStagingDirectory(const fs::path& tmp) {
+  std::vector<std::string> entries;
+  for (const auto& e : fs::directory_iterator(tmp))
+    entries.push_back(e.path().filename().string());
+  std::sort(entries.begin(), entries.end());
+  if (entries.size() == 2 && entries[1] == entries[0] + ".lock" &&
+      fs::is_directory(tmp / entries[0]) && fs::is_empty(tmp / entries[0]))
+    return ::testing::AssertionSuccess();
+  std::string listing;
+  for (const auto& e : fs::recursive_directory_iterator(tmp))
+    listing += " " + fs::relative(e.path(), tmp).string();
+  return ::testing::AssertionFailure() << tmp << " holds:" << listing;
+}
+
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
@@ -327,7 +345,8 @@ TEST(ServerProcess, KillDashNineDuringAPutLeavesThePreviousVersion) {
       // Put v1 back so the next round can tell them apart again.
       Expect(after.port(), "PUT", "/v1/scenes/s", 200, "", v1, kTar);
     }
-    EXPECT_TRUE(fs::is_empty(data / "tmp"));  // Leftovers of the killed upload were removed.
+    // Leftovers of the killed upload were removed.
+    EXPECT_TRUE(OnlyAnEmptyStagingDirectory(data / "tmp"));
     after.Signal(SIGTERM);
     EXPECT_EQ(after.Wait(10.0), 0);
   }
@@ -376,12 +395,14 @@ TEST(ServerProcess, ConcurrentRequestsWhileTheSceneIsReplaced) {
   // Superseded versions are gone once no request holds them.
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_EQ(ListTree(root / "data/versions").size() > 0, true);
-  int version_dirs = 0;
-  for (const auto& e : fs::directory_iterator(root / "data/versions")) {
-    (void)e;
-    ++version_dirs;
-  }
-  EXPECT_EQ(version_dirs, 1);
+  // The current version's directory and its .ref (the lock file replicas sharing the store hold
+  // while they use it), nothing else.
+  const std::string current = server.Get("/v1/scenes/s").Json().value("version", "");
+  std::vector<std::string> entries;
+  for (const auto& e : fs::directory_iterator(root / "data/versions"))
+    entries.push_back(e.path().filename().string());
+  std::sort(entries.begin(), entries.end());
+  EXPECT_EQ(entries, (std::vector<std::string>{current, current + ".ref"}));
 }
 
 TEST(ServerProcess, TokenOnAndOff) {
@@ -589,7 +610,7 @@ TEST(ServerProcess, OversizedBodiesAre413BeforeTheBodyIsSent) {
   HttpResult viacurl = Curl({"-T", big, "-H", "Content-Type: application/x-tar",
                              "http://127.0.0.1:" + std::to_string(server.port()) + "/v1/scenes/s"});
   EXPECT_EQ(viacurl.status, 413) << viacurl.error;
-  EXPECT_TRUE(fs::is_empty(root / "data/tmp"));
+  EXPECT_TRUE(OnlyAnEmptyStagingDirectory(root / "data/tmp"));
 }
 
 TEST(ServerProcess, AcceptLoopSurvivesRunningOutOfDescriptors) {
