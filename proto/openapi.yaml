@@ -30,6 +30,12 @@ info:
     queued.
 
     Request bodies are strict: an unknown field is refused with 400 invalid_input naming it.
+
+    Replicas: several servers may share one data directory (README, "Deploy"); every response
+    carries X-Sparseview-Replica, the name of the replica that answered (--replica-name,
+    $SPARSEVIEW_REPLICA, else the host name). A scene PUT or deleted on one replica is served by
+    the others within about --sync-interval (0.5 s); a load balancer that hashes the path segment
+    after /v1/scenes/ keeps each scene on one replica (deploy/nginx/sparseview.conf).
 x-sparseview-any-route-statuses: [404, 405, 408, 413, 431, 500]
 servers:
   - url: http://127.0.0.1:8080
@@ -134,7 +140,7 @@ paths:
     get:
       operationId: metrics
       summary: Prometheus metrics (text exposition 0.0.4)
-      description: Requests by route, method and status; request latency histograms by route; render stage histograms (the Server-Timing stages); scenes stored and loaded; scene memory and its budget; queue depth, busy workers, capacity and rejections per queue; connections; accept errors; timeouts.
+      description: Requests by route, method and status; request latency histograms by route; render stage histograms (the Server-Timing stages); scenes stored and loaded; scene memory and its budget; queue depth, busy workers, capacity and rejections per queue; sparseview_renders_in_flight (renders and transfers running or waiting: what the HorizontalPodAutoscaler of deploy/k8s scales on); sparseview_store_syncs_total (re-reads of a store shared with other replicas); connections; accept errors; timeouts.
       responses:
         '200':
           description: The metrics.

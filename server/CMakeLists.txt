@@ -11,3 +11,7 @@ add_executable(sparseview main.cc)
 target_link_libraries(sparseview PRIVATE sv_server sv_warnings)
 # View specifications and movies (`sparseview seeds|render --view-spec`, `sparseview movie`).
 target_link_libraries(sv_server PUBLIC sv_views sv_movie)
+# Only the shared libraries the binary calls become its runtime dependencies: sv_codec's private
+# OpenCV imgcodecs (the benchmark's and tests' comparison encoders, never called here) does not,
+# and neither do the packages it drags in (README "Deploy", the runtime image's closure).
+target_link_options(sparseview PRIVATE -Wl,--as-needed)

@@ -19,3 +19,6 @@ foreach(module IN ITEMS views movie js)
     add_subdirectory(${module})
   endif()
 endforeach()
+
+# Deployment files and scale-out (deploy/; not a core module).
+add_subdirectory(deploy)

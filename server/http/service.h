@@ -42,6 +42,8 @@ struct ServiceOptions {
   std::size_t json_body_limit = kDefaultJsonBodyLimit;
   std::size_t upload_limit = kDefaultUploadLimit;
   MovieLimitOptions movie;  // POST /movie: larger movies are refused with 413.
+  // X-Sparseview-Replica on every response: which replica answered (behind a load balancer).
+  std::string replica;
 };
 
 enum class BodyKind { kNone, kJson, kUpload };

@@ -9,11 +9,15 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "core/codec/opencv_encoders.h"
 #include "core/util/error.h"
 #include "tests/testing/testing.h"
 
 namespace sv::codec {
 namespace {
+
+// The comparison encoders (EncodeImage's kOpenCv) are linked in on request.
+const bool kOpenCvRegistered = (RegisterOpenCvEncoders(), true);
 
 // A render-like BGRA image: a smooth textured region (alpha 255) with an antialiased edge
 // (fractional alpha) and an uncovered right part (alpha 0, colour 0 as the renderer writes it).
