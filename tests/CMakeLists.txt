@@ -14,5 +14,13 @@ foreach(module IN ITEMS util scene synth vgg geometry transfer matching plan mes
     add_subdirectory(${module})
   endif()
 endforeach()
+foreach(module IN ITEMS views movie js)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()
 add_subdirectory(photos)  # Issue 15: scenes from photos alone.
 add_subdirectory(colmap)  # Issue 15: COLMAP models.
+
+# Deployment files and scale-out (deploy/; not a core module).
+add_subdirectory(deploy)

@@ -4,10 +4,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "core/codec/image_file.h"
 #include "core/geometry/fundamental.h"
 #include "core/photos/photo_io.h"
 #include "core/util/error.h"
@@ -240,19 +240,13 @@ ImportedPhotos ImportPhotos(const std::vector<fs::path>& files, const PhotoImpor
     std::string bytes = ReadFile(files[size_t(v)]);
     bool copy = d.photo.upright_as_stored();
     if (copy) {
-      // The scene loader decodes with OpenCV's own EXIF handling: keep the file only when that
-      // gives the same upright size.
-      cv::Mat check;
-      try {
-        check = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8U, bytes.data()), cv::IMREAD_COLOR);
-      } catch (const cv::Exception&) {
-        check.release();
-      }
+      // Keep the file only when the scene loader's decoder (core/codec/image_file.h) gives the
+      // same upright size.
+      const cv::Mat check = codec::DecodeImageBgr(bytes.data(), bytes.size());
       copy = check.cols == sv.width && check.rows == sv.height;
     }
     if (!copy) {
-      std::vector<unsigned char> png;
-      cv::imencode(".png", d.photo.bgr, png);
+      const std::vector<std::uint8_t> png = codec::EncodeImageFile(d.photo.bgr, ".png");
       bytes.assign(png.begin(), png.end());
       ext = ".png";
       vr.reencoded = true;

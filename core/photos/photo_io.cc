@@ -4,8 +4,8 @@
 #include <cctype>
 #include <cstdint>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 
+#include "core/codec/image_file.h"
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
@@ -20,39 +20,6 @@ std::string Lower(std::string s) {
   for (char& c : s)
     c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return s;
-}
-
-// Turns `img` upright for EXIF orientation `o` (TIFF 6.0 / EXIF 2.3: 1 upright, 2 mirrored, 3
-// turned 180, 4 flipped, 5 transposed, 6 turned 90 clockwise to view, 7 transversed, 8 turned 90
-// counter-clockwise to view).
-cv::Mat Upright(const cv::Mat& img, int o) {
-  cv::Mat out;
-  switch (o) {
-    case 2:
-      cv::flip(img, out, 1);
-      return out;
-    case 3:
-      cv::flip(img, out, -1);
-      return out;
-    case 4:
-      cv::flip(img, out, 0);
-      return out;
-    case 5:
-      cv::transpose(img, out);
-      return out;
-    case 6:
-      cv::rotate(img, out, cv::ROTATE_90_CLOCKWISE);
-      return out;
-    case 7:
-      cv::transpose(img, out);
-      cv::flip(out, out, -1);
-      return out;
-    case 8:
-      cv::rotate(img, out, cv::ROTATE_90_COUNTERCLOCKWISE);
-      return out;
-    default:
-      return img;
-  }
 }
 
 }  // namespace
@@ -141,22 +108,21 @@ Photo DecodePhoto(const std::string& bytes, const std::string& name, long long m
   if (jpeg && !JpegLooksComplete(bytes))
     throw InputError(name +
                      ": truncated or corrupt JPEG (no end-of-image marker after the last scan)");
-  cv::Mat img;
-  try {
-    img = cv::imdecode(
-        cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data())),
-        cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
-  } catch (const cv::Exception&) {
-    img.release();
-  }
-  if (img.empty()) throw InputError(name + ": cannot be decoded (corrupt or truncated image)");
-  if (img.cols != w || img.rows != h)
-    throw InputError(name + ": the header says " + std::to_string(w) + "x" + std::to_string(h) +
-                     " but it decodes to " + std::to_string(img.cols) + "x" +
-                     std::to_string(img.rows));
   Photo p;
   p.exif_orientation = jpeg ? ExifOrientation(bytes) : 1;
-  p.bgr = Upright(img, p.exif_orientation);
+  // The scene loader's decoder (core/codec/image_file.h, no OpenCV imgcodecs), which turns a
+  // JPEG upright by its EXIF orientation itself: the photo is then pixel for pixel what a scene
+  // that stores the file shows.
+  p.bgr = codec::DecodeImageBgr(bytes.data(), bytes.size());
+  if (p.bgr.empty()) throw InputError(name + ": cannot be decoded (corrupt or truncated image)");
+  const bool turned = p.exif_orientation >= 5;  // 5-8 swap width and height.
+  const int uw = turned ? h : w, uh = turned ? w : h;
+  if (p.bgr.cols != uw || p.bgr.rows != uh)
+    throw InputError(
+        name + ": the header says " + std::to_string(w) + "x" + std::to_string(h) +
+        (turned ? " (turned upright: " + std::to_string(uw) + "x" + std::to_string(uh) + ")"
+                : std::string()) +
+        " but it decodes to " + std::to_string(p.bgr.cols) + "x" + std::to_string(p.bgr.rows));
   return p;
 }
 

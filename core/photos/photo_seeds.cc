@@ -199,7 +199,7 @@ PhotoSeeds SeedsFromPhoto(const Scene& scene, const cv::Mat& photo_bgr, std::vec
                   {"height", report.height},
                   {"seeds", std::move(list)},
                   {"sources", sources},
-                  {"photo_match", report.ToJson()}};
+                  {"report", report.ToJson()}};
   return out;
 }
 

@@ -63,7 +63,9 @@ struct PhotoSeedsReport {
 };
 
 struct PhotoSeeds {
-  // {"width", "height", "seeds": [{"id", "x", "y"}], "sources": [...], "photo_match": report}.
+  // {"width", "height", "seeds": [{"id", "x", "y"}], "sources": [...], "report": report}: the
+  // report under "report", which /transfer and /render ignore (as beside a view's seeds), so
+  // the document is posted there as it is.
   nlohmann::json document;
   PhotoSeedsReport report;
 };

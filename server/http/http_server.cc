@@ -248,7 +248,7 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void StartBody() {
-    const std::size_t limit = server_.service.BodyLimit(match_);
+    const std::size_t limit = server_.service.BodyLimit(match_, req_);
     if (Service::SpoolsToFile(match_)) {
       file_parser_.emplace(std::move(*head_));
       file_parser_->body_limit(limit);
@@ -345,7 +345,7 @@ class Session : public std::enable_shared_from_this<Session> {
     } else if (ec == http::error::body_limit) {
       r = ErrorResponse(413, "payload_too_large",
                         "the body exceeds the " +
-                            std::to_string(server_.service.BodyLimit(match_)) +
+                            std::to_string(server_.service.BodyLimit(match_, req_)) +
                             " bytes this route accepts",
                         "body");
     } else {
@@ -364,6 +364,9 @@ class Session : public std::enable_shared_from_this<Session> {
     res->result(static_cast<unsigned>(r.status));
     res->reason(StatusReason(r.status));
     res->set(http::field::server, "sparseview/0.1");
+    // Every response, the server's own refusals (408, 431, ...) included: which replica answered.
+    if (!server_.service.options().replica.empty())
+      res->set("X-Sparseview-Replica", server_.service.options().replica);
     if (!r.content_type.empty()) res->set(http::field::content_type, r.content_type);
     for (const auto& [k, v] : r.headers)
       res->insert(k, v);

@@ -41,12 +41,26 @@ bool IsValidJobId(const std::string& id) {
 }
 
 json Job::ToJson() const {
-  json j = {{"id", id},           {"kind", kind},           {"scene", scene},
-            {"state", state},     {"stage", stage},         {"progress", progress},
-            {"message", message}, {"photos", photos},       {"created", created},
-            {"updated", updated}, {"url", "/v1/jobs/" + id}};
+  json j = {{"id", id},
+            {"kind", kind},
+            {"scene", scene},
+            {"state", state},
+            {"stage", stage},
+            {"progress", progress},
+            {"message", message},
+            {"photos", photos},
+            {"created", created},
+            {"updated", updated},
+            {"url", "/v1/jobs/" + id},
+            {"replica", replica}};
   if (!result.is_null()) j["result"] = result;
   if (!error.is_null()) j["error"] = error;
+  return j;
+}
+
+json Job::ToFile() const {
+  json j = ToJson();
+  j["owner"] = owner;
   return j;
 }
 
@@ -64,10 +78,30 @@ Job Job::FromJson(const json& j) {
   job.updated = j.value("updated", "");
   if (j.contains("result")) job.result = j["result"];
   if (j.contains("error")) job.error = j["error"];
+  job.replica = j.value("replica", "");
+  job.owner = j.value("owner", "");
   return job;
 }
 
-JobStore::JobStore(fs::path dir, Logger& log) : dir_(std::move(dir)), log_(log) {}
+JobStore::JobStore(fs::path dir, const SceneStore& store, Logger& log)
+    : dir_(std::move(dir)), store_(store), log_(log) {}
+
+bool JobStore::FailIfOrphanedLocked(Job& job) {
+  if (job.state != "queued" && job.state != "running") return false;
+  if (store_.ProcessAlive(job.owner)) return false;  // Ours, or another live replica's.
+  // Its photos were in its process's tmp/ directory, which goes with the process; the scene was
+  // never published.
+  job.state = "failed";
+  job.error = {{"code", "interrupted"},
+               {"message", "the server stopped during the import (at stage \"" + job.stage +
+                               "\"); the scene was not changed: upload the photos again"},
+               {"field", ""}};
+  job.updated = NowRfc3339();
+  WriteLocked(job);
+  log_.Warn("job marked failed: the server stopped during it",
+            {{"job", job.id}, {"scene", job.scene}, {"replica", job.replica}});
+  return true;
+}
 
 void JobStore::Open() {
   fs::create_directories(dir_);
@@ -75,25 +109,18 @@ void JobStore::Open() {
   for (const auto& e : fs::directory_iterator(dir_)) {
     const fs::path& p = e.path();
     if (p.extension() != ".json" || !IsValidJobId(p.stem().string())) {
+      // A temporary of a write that never completed; one that may still be in flight on
+      // another replica (seconds old at most) is left alone.
       std::error_code ec;
-      if (p.filename().string().rfind(".", 0) == 0) fs::remove(p, ec);  // Temporary of a write.
+      const auto age = fs::file_time_type::clock::now() - fs::last_write_time(p, ec);
+      if (!ec && p.filename().string().rfind(".", 0) == 0 && age > std::chrono::minutes(10))
+        fs::remove(p, ec);
       continue;
     }
     try {
       Job job = Job::FromJson(json::parse(ReadFile(p)));
       if (job.id != p.stem().string()) throw std::runtime_error("id does not match the file name");
-      if (job.state == "queued" || job.state == "running") {
-        // Its photos were in tmp/, which start-up empties; the scene was never published.
-        job.state = "failed";
-        job.error = {{"code", "interrupted"},
-                     {"message", "the server stopped during the import (at stage \"" + job.stage +
-                                     "\"); the scene was not changed: upload the photos again"},
-                     {"field", ""}};
-        job.updated = NowRfc3339();
-        WriteLocked(job);
-        log_.Warn("job marked failed: the server stopped during it",
-                  {{"job", job.id}, {"scene", job.scene}});
-      }
+      FailIfOrphanedLocked(job);
       jobs_[job.id] = std::move(job);
     } catch (const std::exception& ex) {
       log_.Error("job file skipped: it does not parse",
@@ -104,7 +131,7 @@ void JobStore::Open() {
 }
 
 void JobStore::WriteLocked(const Job& job) const {
-  WriteFileAtomic(dir_ / (job.id + ".json"), job.ToJson().dump(1) + "\n");
+  WriteFileAtomic(dir_ / (job.id + ".json"), job.ToFile().dump(1) + "\n");
 }
 
 void JobStore::PruneLocked() {
@@ -130,6 +157,8 @@ Job JobStore::Create(const std::string& kind, const std::string& scene, int phot
   job.kind = kind;
   job.scene = scene;
   job.photos = photos;
+  job.replica = store_.options().replica;
+  job.owner = store_.process_id();
   job.created = job.updated = NowRfc3339();
   job.message = std::to_string(photos) + " photos waiting for the import queue";
   std::lock_guard<std::mutex> lock(mutex_);
@@ -148,11 +177,23 @@ void JobStore::Update(const std::string& id, const std::function<bool(Job&)>& fn
   if (persist) WriteLocked(it->second);
 }
 
-std::optional<Job> JobStore::Get(const std::string& id) const {
+std::optional<Job> JobStore::Get(const std::string& id) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = jobs_.find(id);
-  if (it == jobs_.end()) return std::nullopt;
-  return it->second;
+  if (it != jobs_.end() && it->second.owner == store_.process_id()) return it->second;
+  // Another replica's job (the load balancer sent the poll elsewhere), or one this process knew
+  // only as of its start: the file is the truth.
+  Job job;
+  try {
+    job = Job::FromJson(json::parse(ReadFile(dir_ / (id + ".json"))));
+    if (job.id != id) return std::nullopt;
+  } catch (const std::exception&) {
+    if (it == jobs_.end()) return std::nullopt;
+    return it->second;  // Pruned meanwhile by another replica: as last seen.
+  }
+  FailIfOrphanedLocked(job);
+  jobs_[id] = job;
+  return job;
 }
 
 PhotoImportJobs::PhotoImportJobs(JobStore& jobs, SceneStore& store, WorkQueue& queue, Logger& log)

@@ -6,10 +6,14 @@
 // complete or not at all.
 //
 // Persistence: each job is a JSON file <data>/jobs/<id>.json, rewritten atomically at every state
-// or stage change. The photos wait in <data>/tmp/, which start-up empties; so at start-up a job
-// still queued or running is marked failed ("the server stopped during the import"), never
-// resumed and never half published. At most kMaxFinishedJobs finished jobs are kept (oldest
-// removed first).
+// or stage change, naming the process that runs it (SceneStore::process_id()). The photos wait
+// in that process's tmp/ directory, which the next start of any replica removes once the process
+// is dead; so a job still queued or running whose process is dead is failed ("the server stopped
+// during the import"), never resumed and never half published, while another live replica's jobs
+// are left alone. Replicas share the data directory (scene_store.h): GET /v1/jobs/{id} on any of
+// them answers, from memory for its own jobs (with the progress fraction) and from the file for
+// another replica's (state and stage as last written). At most kMaxFinishedJobs finished jobs are
+// kept (oldest removed first).
 #pragma once
 
 #include <cstdint>
@@ -42,7 +46,10 @@ struct Job {
   int photos = 0;
   nlohmann::json result;  // Succeeded: {"scene", "url", "version", "report"}.
   nlohmann::json error;   // Failed: {"code", "message", "field"}.
-  nlohmann::json ToJson() const;
+  std::string replica;    // The replica (X-Sparseview-Replica) that runs it.
+  std::string owner;      // Its process (SceneStore::process_id()); in the file, not the API.
+  nlohmann::json ToJson() const;  // The API's form (proto/job.schema.json).
+  nlohmann::json ToFile() const;  // ToJson and the owner.
   static Job FromJson(const nlohmann::json& j);
 };
 
@@ -51,19 +58,25 @@ bool IsValidJobId(const std::string& id);
 
 class JobStore {
  public:
-  JobStore(std::filesystem::path dir, Logger& log);
-  // Creates the directory, loads the jobs, marks unfinished ones failed, prunes old ones.
+  // `store` (opened) names this process and tells whether another replica's process runs.
+  JobStore(std::filesystem::path dir, const SceneStore& store, Logger& log);
+  // Creates the directory, loads the jobs, fails the unfinished ones whose process is dead,
+  // prunes old ones.
   void Open();
   Job Create(const std::string& kind, const std::string& scene, int photos);
   // Applies `fn` to the job; persists it when `fn` returns true (state and stage changes; plain
   // progress stays in memory).
   void Update(const std::string& id, const std::function<bool(Job&)>& fn);
-  std::optional<Job> Get(const std::string& id) const;
+  // This process's job from memory, another replica's from its file; nullopt when neither.
+  std::optional<Job> Get(const std::string& id);
 
  private:
   void WriteLocked(const Job& job) const;
   void PruneLocked();
+  // Marks `job` failed when it is unfinished and its process is dead; true when it did.
+  bool FailIfOrphanedLocked(Job& job);
   std::filesystem::path dir_;
+  const SceneStore& store_;
   Logger& log_;
   mutable std::mutex mutex_;
   std::map<std::string, Job> jobs_;

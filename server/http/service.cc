@@ -8,6 +8,7 @@
 
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "server/http/handler_support.h"
 #include "server/http/jobs.h"
 #include "server/http/log.h"
 #include "server/http/viewer_page.h"
@@ -18,11 +19,7 @@ using nlohmann::json;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double MsSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
+using Clock = HandlerClock;
 
 std::vector<std::string> Segments(const std::string& path) {
   std::vector<std::string> out;
@@ -63,6 +60,11 @@ std::string MediaType(std::string_view content_type) {
   return t;
 }
 
+// A photo body (image/*) on a route that takes JSON or a photo (POST .../seeds).
+bool IsImageBody(const Request& req) {
+  return MediaType(req.Header("content-type")).rfind("image/", 0) == 0;
+}
+
 std::string ImageContentType(const std::string& file) {
   std::string ext = fs::path(file).extension().string();
   for (char& c : ext)
@@ -74,11 +76,6 @@ std::string ImageContentType(const std::string& file) {
   return "application/octet-stream";
 }
 
-ApiError SceneNotFound(const std::string& name) {
-  return ApiError(404, "scene_not_found",
-                  "no scene named \"" + name + "\" (GET /v1/scenes lists them)", "name");
-}
-
 void RequireValidName(const std::string& name) {
   if (!IsValidSceneName(name))
     throw ApiError(400, "invalid_name",
@@ -86,17 +83,6 @@ void RequireValidName(const std::string& name) {
                        "\" (accepted: 1-64 characters of A-Z a-z 0-9 . _ -, starting with a letter "
                        "or digit)",
                    "name");
-}
-
-std::string ServerTiming(const std::vector<std::pair<std::string, double>>& stages) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(3);
-  for (size_t i = 0; i < stages.size(); ++i) {
-    if (i) s << ", ";
-    s << stages[i].first << ";dur=" << stages[i].second;
-  }
-  return s.str();
 }
 
 }  // namespace
@@ -167,11 +153,18 @@ const std::vector<RouteSpec>& Routes() {
        BodyKind::kJson,
        false,
        {200, 400, 404, 413, 415, 422, 503}},
-      // Seeds from a photo that is not in the scene (image/* body; server/http/service_seeds.cc).
+      // A view specification's seeds (application/json; server/http/view_handlers.cc) or the
+      // seeds of a photo that is not in the scene (image/*; server/http/service_seeds.cc).
       {"POST",
        "/v1/scenes/{name}/seeds",
        "postSeeds",
-       BodyKind::kImage,
+       BodyKind::kJsonOrImage,
+       false,
+       {200, 400, 404, 413, 415, 422, 503}},
+      {"POST",
+       "/v1/scenes/{name}/movie",
+       "postMovie",
+       BodyKind::kJson,
        false,
        {200, 400, 404, 413, 415, 422, 503}},
       // Background jobs: photo imports started by PUT (server/http/service_jobs.cc).
@@ -330,6 +323,8 @@ json SummarizeScene(const SceneStore& store, const SceneSnapshot& v) {
       {"engine",
        {{"transfer", Engine::TransferBuilt()},
         {"render", info.engine_summary.value("render", false)}}}};
+  if (auto it = info.engine_summary.find("self_calibration"); it != info.engine_summary.end())
+    doc["self_calibration"] = *it;
   return doc;
 }
 
@@ -343,9 +338,10 @@ Service::Service(ServiceOptions options, SceneStore& store, const Engine& engine
       metrics_(metrics),
       log_(log) {}
 
-std::size_t Service::BodyLimit(const RouteMatch& m) const {
+std::size_t Service::BodyLimit(const RouteMatch& m, const Request& head) const {
   if (m.route && m.route->body == BodyKind::kUpload) return options_.upload_limit;
-  if (m.route && m.route->body == BodyKind::kImage) return options_.image_body_limit;
+  if (m.route && m.route->body == BodyKind::kJsonOrImage && IsImageBody(head))
+    return options_.image_body_limit;
   return options_.json_body_limit;
 }
 
@@ -396,12 +392,13 @@ std::optional<Response> Service::CheckHead(const Request& head,
                                std::string(head.Header("content-type")).substr(0, 80) +
                                "\"); make it with: tar -C SCENE_DIR -cf - .",
                            "content-type");
-  } else if (m.route->body == BodyKind::kImage) {
+  } else if (m.route->body == BodyKind::kJsonOrImage) {
     const std::string t = MediaType(head.Header("content-type"));
-    if (t.rfind("image/", 0) != 0)
+    if (!t.empty() && t != "application/json" && t.rfind("image/", 0) != 0)
       return ErrorResponse(415, "unsupported_media_type",
-                           "the body must be a photo of the scene (Content-Type: image/jpeg, "
-                           "image/png or image/x-portable-graymap), got \"" +
+                           "the body must be a view specification (Content-Type: "
+                           "application/json) or a photo of the scene (image/jpeg, image/png or "
+                           "image/x-portable-graymap), got \"" +
                                std::string(head.Header("content-type")).substr(0, 80) + "\"",
                            "content-type");
   } else if (m.route->body == BodyKind::kJson) {
@@ -412,10 +409,10 @@ std::optional<Response> Service::CheckHead(const Request& head,
                                std::string(head.Header("content-type")).substr(0, 80) + "\"",
                            "content-type");
   }
-  if (length && *length > BodyLimit(m))
+  if (length && *length > BodyLimit(m, head))
     return ErrorResponse(413, "payload_too_large",
                          "the body has " + std::to_string(*length) + " bytes; this route accepts " +
-                             std::to_string(BodyLimit(m)) + " at most",
+                             std::to_string(BodyLimit(m, head)) + " at most",
                          "body");
   return std::nullopt;
 }
@@ -493,8 +490,10 @@ Response Service::Dispatch(const Request& req, const RouteMatch& m,
   // Queued: the worker answers through `done`. Until they return, these throw their refusals.
   if (id == "putScene") {
     PutScene(req, upload, param("name"), done);
-  } else if (id == "postSeeds") {
+  } else if (id == "postSeeds" && IsImageBody(req)) {
     PhotoSeeds(req, param("name"), done);
+  } else if (id == "postSeeds" || id == "postMovie") {
+    ComputeView(req, param("name"), id == "postMovie", done);
   } else {
     Compute(req, param("name"), id == "render", done);
   }
@@ -536,6 +535,14 @@ Response Service::MetricsText() const {
        static_cast<double>(s.evictions)},
       {"sparseview_scene_load_failures_total", "counter", "Stored scenes that failed to load.", "",
        static_cast<double>(s.load_failures)},
+      {"sparseview_store_syncs_total", "counter",
+       "Re-reads of the shared store after another replica changed it.", "",
+       static_cast<double>(s.syncs)},
+      // What the HorizontalPodAutoscaler scales on (deploy/k8s): the render and transfer work
+      // this replica has accepted and not yet answered, running or waiting.
+      {"sparseview_renders_in_flight", "gauge",
+       "Renders and transfers running or waiting for a worker on this replica.", "",
+       static_cast<double>(render_queue_.busy()) + static_cast<double>(render_queue_.depth())},
   };
   for (const WorkQueue* q : {&render_queue_, &upload_queue_}) {
     const std::string l = "queue=\"" + q->name() + "\"";
@@ -775,6 +782,8 @@ void Service::Compute(const Request& req, const std::string& name, bool render,
                   timing.push_back({s.key(), s.value().get<double>()});
             r = JsonResponse(200, report);
           }
+          // The request may have grown the scene's caches (meshes, subsets): count them.
+          store_.Remeasure(v, scene.get(), engine_.Measure(*scene));
           timing.push_back({"total", queue_ms + MsSince(t0)});
           for (const auto& [stage, ms] : timing)
             metrics_.ObserveStage(stage, ms / 1000.0);
@@ -807,7 +816,7 @@ void Service::Finish(const Request& req, Response& r) const {
   r.headers.push_back({"Vary", "Origin"});
   r.headers.push_back({"Access-Control-Expose-Headers",
                        "Server-Timing, Retry-After, Location, X-Request-Id, "
-                       "X-Sparseview-Triangles, X-Sparseview-Sources"});
+                       "X-Sparseview-Triangles, X-Sparseview-Sources, X-Sparseview-Replica"});
   if (req.method == "OPTIONS") {
     r.headers.push_back({"Access-Control-Allow-Methods", "GET, PUT, DELETE, POST, OPTIONS"});
     r.headers.push_back(

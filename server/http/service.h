@@ -44,11 +44,15 @@ struct ServiceOptions {
   std::vector<std::string> cors_origins;  // Allowed browser origins ("*": any); empty: CORS off.
   std::size_t json_body_limit = kDefaultJsonBodyLimit;
   std::size_t upload_limit = kDefaultUploadLimit;
+  MovieLimitOptions movie;  // POST /movie: larger movies are refused with 413.
+  // X-Sparseview-Replica on every response: which replica answered (behind a load balancer).
+  std::string replica;
   std::size_t image_body_limit = kDefaultImageBodyLimit;
 };
 
-// kImage: a photo (image/*), read into memory (POST .../seeds).
-enum class BodyKind { kNone, kJson, kUpload, kImage };
+// kJsonOrImage: JSON or a photo (image/*, read into memory), by Content-Type (POST .../seeds: a
+// view specification, or a photo that is not in the scene).
+enum class BodyKind { kNone, kJson, kUpload, kJsonOrImage };
 
 struct RouteSpec {
   const char* method;
@@ -91,7 +95,8 @@ class Service {
   // send it and close the connection.
   std::optional<Response> CheckHead(const Request& head, std::optional<std::uint64_t> length) const;
   // Bytes the body of a request to this route may have, and whether it is spooled to a file.
-  std::size_t BodyLimit(const RouteMatch& match) const;
+  // `head` (its Content-Type) picks the limit where a route takes JSON or a photo.
+  std::size_t BodyLimit(const RouteMatch& match, const Request& head) const;
   static bool SpoolsToFile(const RouteMatch& match);
 
   // Answers a complete request: calls `done` exactly once, on this thread or on a worker thread.
@@ -127,6 +132,10 @@ class Service {
                 std::function<void(Response)> done);
   void Compute(const Request& req, const std::string& name, bool render,
                std::function<void(Response)> done);
+  // POST /seeds (a view specification's seeds and validity report) and POST /movie (an MP4 of a
+  // camera path), on the render queue: server/http/view_handlers.cc.
+  void ComputeView(const Request& req, const std::string& name, bool movie,
+                   std::function<void(Response)> done);
   // GET /v1/jobs/{id} (server/http/service_jobs.cc).
   Response GetJob(const std::string& id) const;
   // POST /v1/scenes/{name}/seeds with a photo (server/http/service_seeds.cc): the seeds that

@@ -9,6 +9,7 @@ target_compile_definitions(sv_server_testing PRIVATE SV_SOURCE_DIR="${PROJECT_SO
 
 sv_add_test(server_http_test
   SOURCES tar_reader_test.cc scene_store_test.cc service_test.cc openapi_test.cc
+          jobs_test.cc
   DEPS sv_http sv_server_testing)
 
 sv_add_test(server_process_test
@@ -23,3 +24,9 @@ sv_add_test(server_viewer_browser_test
   SOURCES viewer_browser_test.cc
   DEPS sv_server_testing
   TIMEOUT 120)
+
+# The view-specification routes (POST seeds and movie, render with "view") on the demo scene.
+sv_add_test(server_views_test
+  SOURCES view_routes_test.cc
+  DEPS sv_http sv_server_testing sv_movie sv_synth opencv_imgcodecs
+  TIMEOUT 300)

@@ -100,6 +100,42 @@ std::string HeaderOf(const Response& r, const std::string& name) {
 
 const json kSeeds = ::sv::testing::TooFewSeeds();
 
+// POST .../seeds takes a view specification (JSON, main's view routes) or a photo (image/*, the
+// photo-seeds route of issue 15) on one route: the Content-Type picks the limit and the handler.
+TEST(Service, SeedsTakeJsonOrAPhotoByContentType) {
+  ServiceOptions so;
+  so.json_body_limit = 100;
+  so.image_body_limit = 1000;
+  ServiceFixture f(so);
+  Request json_head{"POST", "/v1/scenes/s/seeds"};
+  json_head.headers["content-type"] = "application/json";
+  EXPECT_FALSE(f.service.CheckHead(json_head, 100).has_value());
+  ExpectError(*f.service.CheckHead(json_head, 101), 413, "payload_too_large", "body");
+  Request photo_head{"POST", "/v1/scenes/s/seeds"};
+  photo_head.headers["content-type"] = "image/jpeg";
+  EXPECT_FALSE(f.service.CheckHead(photo_head, 1000).has_value());
+  ExpectError(*f.service.CheckHead(photo_head, 1001), 413, "payload_too_large", "body");
+  Request text_head{"POST", "/v1/scenes/s/seeds"};
+  text_head.headers["content-type"] = "text/plain";
+  const json e = ExpectError(*f.service.CheckHead(text_head, 10), 415, "unsupported_media_type",
+                             "content-type");
+  const std::string message = e["error"].value("message", "");
+  EXPECT_NE(message.find("application/json"), std::string::npos) << message;
+  EXPECT_NE(message.find("image/jpeg"), std::string::npos) << message;
+  // Each body reaches its own handler: a photo that is not one is refused by the photo decoder,
+  // a JSON body that is not a view request by the view-request parser.
+  ASSERT_EQ(f.PutScene("s", {}).status, 201);
+  const Response photo =
+      f.Call("POST", "/v1/scenes/s/seeds", "not a photo", {{"content-type", "image/jpeg"}});
+  const std::string photo_message =
+      ExpectError(photo, 400, "invalid_input")["error"].value("message", "");
+  EXPECT_NE(photo_message.find("the request body"), std::string::npos) << photo_message;
+  const Response spec = f.Call("POST", "/v1/scenes/s/seeds", "{\"nonsense\": 1}",
+                               {{"content-type", "application/json"}});
+  EXPECT_EQ(spec.status, 400) << spec.body;
+  EXPECT_EQ(spec.body.find("the request body"), std::string::npos) << spec.body;
+}
+
 TEST(Service, HealthListAndMetrics) {
   ServiceFixture f;
   Response h = f.Call("GET", "/healthz");
