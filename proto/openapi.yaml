@@ -140,7 +140,7 @@ paths:
     get:
       operationId: metrics
       summary: Prometheus metrics (text exposition 0.0.4)
-      description: Requests by route, method and status; request latency histograms by route; render stage histograms (the Server-Timing stages); scenes stored and loaded; scene memory and its budget; queue depth, busy workers, capacity and rejections per queue; sparseview_renders_in_flight (renders and transfers running or waiting: what the HorizontalPodAutoscaler of deploy/k8s scales on); sparseview_store_syncs_total (re-reads of a store shared with other replicas); connections; accept errors; timeouts.
+      description: Requests by route, method and status; request latency histograms by route; render stage histograms (the Server-Timing stages); scenes stored and loaded; scene memory and its budget; queue depth, busy workers, capacity and rejections per queue; sparseview_renders_in_flight (renders and transfers running or waiting, what the HorizontalPodAutoscaler of deploy/k8s scales on); sparseview_store_syncs_total (re-reads of a store shared with other replicas); connections; accept errors; timeouts.
       responses:
         '200':
           description: The metrics.
