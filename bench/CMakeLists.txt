@@ -20,3 +20,9 @@ add_executable(sv_pipeline_bench pipeline_bench.cc)
 target_link_libraries(sv_pipeline_bench PRIVATE sv_pipeline sv_synth sv_vgg sv_matching
                       CLI11::CLI11 sv_warnings)
 target_compile_definitions(sv_pipeline_bench PRIVATE SV_DEFAULT_DATA_DIR="${SPARSEVIEW_DATA}")
+
+# What no source sees in a leave-one-out view of a synthetic scene (issue 12): the bound on what
+# any composition of the sources can draw there.
+add_executable(sv_unseen_surface unseen_surface.cc)
+target_link_libraries(sv_unseen_surface PRIVATE sv_synth opencv_imgproc opencv_imgcodecs
+                      CLI11::CLI11 sv_warnings)
