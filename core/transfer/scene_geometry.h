@@ -60,7 +60,7 @@ struct PairGeometry {
   bool has_fundamental = false;  // >= min_shared_points and the fit succeeded
   Eigen::Matrix3d F_b_from_a = Eigen::Matrix3d::Zero();  // x_b^T F x_a = 0, px, unit norm
   Epipoles epipoles;  // in_a: image of b's centre; in_b: image of a's centre (unit, homogeneous)
-  double sigma_px = 0.0;         // noise estimate from the gold-standard residual
+  double sigma_px = 0.0;  // noise estimate from the gold-standard residual
   // Sampson distance beyond which a point is an outlier (outlier_sigmas x the robust noise).
   double outlier_threshold_px = 0.0;
   double rms_epipolar_px = 0.0;  // RMS over inliers of both epipolar distances

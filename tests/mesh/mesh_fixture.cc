@@ -93,9 +93,9 @@ void MarkPlanarTriangles(const ViewTessellation& tess, const synth::World& world
   for (size_t t = 0; t < tess.triangles.size(); ++t) {
     const int f = truth->triangle_facet[t];
     bool planar = f >= 0;
-    const std::array<int, 3> corners =
-        plane != nullptr && plane->size() == tess.triangles.size() ? (*plane)[t]
-                                                                   : tess.triangles[t].v;
+    const std::array<int, 3> corners = plane != nullptr && plane->size() == tess.triangles.size()
+                                           ? (*plane)[t]
+                                           : tess.triangles[t].v;
     for (int v : corners) {
       const auto& tv = tess.vertices[v];
       if (!planar || !tv.is_scene_point || tv.id < 0 || tv.id >= PointId(world.points.size()))
