@@ -11,30 +11,11 @@
 #include <optional>
 
 #include "core/geometry/homography.h"
+#include "core/matching/warped_window.h"
 #include "core/util/timing.h"
 
 namespace sv::matching {
 namespace {
-
-// Bilinear grey level of a CV_32F image at (x, y) (pixel centres at integers); false outside.
-bool Sample(const cv::Mat& g, double x, double y, double* out) {
-  if (!(x >= 0.0 && y >= 0.0 && x <= g.cols - 1 && y <= g.rows - 1)) return false;
-  const int x0 = std::min(int(x), g.cols - 2), y0 = std::min(int(y), g.rows - 2);
-  const double fx = x - x0, fy = y - y0;
-  const float* r0 = g.ptr<float>(y0);
-  const float* r1 = g.ptr<float>(y0 + 1);
-  *out =
-      (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
-  return true;
-}
-
-// Pixels -> coordinates centred on the image and scaled by its size (conditions the homography).
-Eigen::Matrix3d Normalizer(const cv::Mat& g) {
-  const double s = 1.0 / std::max(g.cols, g.rows);
-  Eigen::Matrix3d N;
-  N << s, 0, -0.5 * g.cols * s, 0, s, -0.5 * g.rows * s, 0, 0, 1;
-  return N;
-}
 
 // One direction of search: corners of `from` looked for in `to`.
 struct Direction {
@@ -132,31 +113,11 @@ Outcome Search(const Direction& d, const Eigen::Vector2d& x, const GuidedMatchin
       PlaneHomography(in_from, in_to, d.N_from * d.epipole_in_from, d.N_to * d.epipole_in_to);
   if (!Hn) return Outcome::kOutside;
   const Eigen::Matrix3d H = d.N_to_inv * *Hn * d.N_from;
-  const Eigen::Vector3d qh = H * x.homogeneous();
-  if (std::abs(qh.z()) < 1e-12) return Outcome::kOutside;
-  const Eigen::Vector2d q = qh.hnormalized();
-
   // The window of `from` (mean removed) and its image offsets through H, relative to H x.
-  const int side = 2 * r + 1;
-  std::vector<double> a(size_t(side * side));
-  std::vector<Eigen::Vector2d> offset(a.size());
-  double mean_a = 0.0;
-  for (int dy = -r, k = 0; dy <= r; ++dy)
-    for (int dx = -r; dx <= r; ++dx, ++k) {
-      const Eigen::Vector2d p = x + Eigen::Vector2d(dx, dy);
-      Sample(ga, p.x(), p.y(), &a[size_t(k)]);
-      const Eigen::Vector3d w = H * p.homogeneous();
-      if (std::abs(w.z()) < 1e-12) return Outcome::kOutside;
-      offset[size_t(k)] = w.hnormalized() - q;
-      mean_a += a[size_t(k)];
-    }
-  mean_a /= double(a.size());
-  double var_a = 0.0;
-  for (double& v : a) {
-    v -= mean_a;
-    var_a += v * v;
-  }
-  if (std::sqrt(var_a / double(a.size())) < o.min_contrast) return Outcome::kFlat;
+  const std::optional<WarpedWindow> window = MakeWarpedWindow(ga, x, H, r);
+  if (!window) return Outcome::kOutside;
+  if (window->Contrast() < o.min_contrast) return Outcome::kFlat;
+  const Eigen::Vector2d q = window->centre;
 
   // The epipolar line of x in `to`, and the foot of H x on it.
   const Eigen::Vector3d l = d.F_to_from * x.homogeneous();
@@ -168,27 +129,13 @@ Outcome Search(const Direction& d, const Eigen::Vector2d& x, const GuidedMatchin
 
   const int steps = int(std::floor(o.search_px / o.step_px));
   std::vector<double> score(size_t(2 * steps + 1), -2.0);
-  std::vector<double> b(a.size());
+  std::vector<double> b;
   int best = -1;
   for (int i = -steps; i <= steps; ++i) {
-    const Eigen::Vector2d c = foot + (i * o.step_px) * dir;
-    double mean_b = 0.0;
-    bool inside = true;
-    for (size_t k = 0; k < a.size() && inside; ++k) {
-      const Eigen::Vector2d p = c + offset[k];
-      inside = Sample(gb, p.x(), p.y(), &b[k]);
-      mean_b += b[k];
-    }
-    if (!inside) continue;
-    mean_b /= double(b.size());
-    double var_b = 0.0, cross = 0.0;
-    for (size_t k = 0; k < b.size(); ++k) {
-      const double v = b[k] - mean_b;
-      var_b += v * v;
-      cross += a[k] * v;
-    }
+    const std::optional<double> ncc = Correlate(*window, gb, foot + (i * o.step_px) * dir, &b);
+    if (!ncc) continue;
     const size_t at = size_t(i + steps);
-    score[at] = var_b > 0.0 ? cross / std::sqrt(var_a * var_b) : -1.0;
+    score[at] = *ncc;
     if (best < 0 || score[at] > score[size_t(best)]) best = int(at);
   }
   if (best < 0) return Outcome::kOutside;
@@ -227,8 +174,8 @@ Direction MakeDirection(const Scene& scene, const SceneGeometry& geometry,
       d.shared_in_to.emplace_back(vt.points[*j].x, vt.points[*j].y);
     }
   d.triangles = Delaunay(d.shared_in_from, grey[size_t(from)]);
-  d.N_from = Normalizer(grey[size_t(from)]);
-  d.N_to = Normalizer(grey[size_t(to)]);
+  d.N_from = ImageNormalizer(grey[size_t(from)]);
+  d.N_to = ImageNormalizer(grey[size_t(to)]);
   d.N_to_inv = d.N_to.inverse();
   return d;
 }

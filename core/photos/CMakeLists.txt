@@ -3,5 +3,6 @@
 sv_add_library(sv_photos
   SOURCES photo_io.cc features.cc corners.cc corner_matching.cc tracks.cc edges.cc
           photo_import.cc photo_seeds.cc
-  DEPS sv_scene sv_geometry sv_vgg sv_util sv_codec Eigen3::Eigen nlohmann_json::nlohmann_json
+  DEPS sv_scene sv_geometry sv_vgg sv_matching sv_util sv_codec Eigen3::Eigen
+       nlohmann_json::nlohmann_json
        opencv_core opencv_imgproc opencv_features2d opencv_calib3d)

@@ -12,30 +12,11 @@
 
 #include "core/geometry/fundamental.h"
 #include "core/geometry/homography.h"
+#include "core/matching/warped_window.h"
 #include "core/photos/point_grid.h"
 
 namespace sv::photos {
 namespace {
-
-// Bilinear grey level of a CV_32F image at (x, y) (pixel centres at integers); false outside.
-bool Sample(const cv::Mat& g, double x, double y, double* out) {
-  if (!(x >= 0.0 && y >= 0.0 && x <= g.cols - 1 && y <= g.rows - 1)) return false;
-  const int x0 = std::min(int(x), g.cols - 2), y0 = std::min(int(y), g.rows - 2);
-  const double fx = x - x0, fy = y - y0;
-  const float* r0 = g.ptr<float>(y0);
-  const float* r1 = g.ptr<float>(y0 + 1);
-  *out =
-      (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
-  return true;
-}
-
-// Pixels -> coordinates centred on the image and scaled by its size (conditions eq. (2)).
-Eigen::Matrix3d Normalizer(const cv::Mat& g) {
-  const double s = 1.0 / std::max(g.cols, g.rows);
-  Eigen::Matrix3d N;
-  N << s, 0, -0.5 * g.cols * s, 0, s, -0.5 * g.rows * s, 0, 0, 1;
-  return N;
-}
 
 double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
   return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
@@ -53,8 +34,8 @@ class LocalPlanes {
         tri_grid_(kCell, grey_a.cols, grey_a.rows),
         vertex_grid_(kCell, grey_a.cols, grey_a.rows) {
     const Epipoles e = FundamentalEpipoles(F_b_from_a);
-    N_a_ = Normalizer(grey_a);
-    N_b_ = Normalizer(grey_b);
+    N_a_ = matching::ImageNormalizer(grey_a);
+    N_b_ = matching::ImageNormalizer(grey_b);
     N_b_inv_ = N_b_.inverse();
     e_a_ = N_a_ * e.in_a;
     e_b_ = N_b_ * e.in_b;
@@ -170,9 +151,8 @@ std::vector<CornerMatch> MatchCorners(const cv::Mat& grey_a, const cv::Mat& grey
   for (size_t j = 0; j < corners_b.size(); ++j)
     grid_b.Add(corners_b[j], int(j));
 
-  const int r = o.patch_radius, side = 2 * r + 1;
-  std::vector<double> wa(size_t(side * side)), wb(wa.size());
-  std::vector<Eigen::Vector2d> offset(wa.size());
+  const int r = o.patch_radius;
+  std::vector<double> wb;  // b's samples, reused by every correlation
   // Per corner of either view, its best and runner-up score.
   std::vector<Scored> best_a(corners_a.size()), best_b(corners_b.size());
   std::vector<double> second_a(corners_a.size(), -2.0), second_b(corners_b.size(), -2.0);
@@ -197,40 +177,17 @@ std::vector<CornerMatch> MatchCorners(const cv::Mat& grey_a, const cv::Mat& grey
       ++stats.no_plane;
       continue;
     }
-    const Eigen::Vector3d qh = *H * x.homogeneous();
-    if (std::abs(qh.z()) < 1e-12) {
+    const std::optional<matching::WarpedWindow> window =
+        matching::MakeWarpedWindow(grey_a, x, *H, r);
+    if (!window) {
       ++stats.no_plane;
       continue;
     }
-    const Eigen::Vector2d q = qh.hnormalized();
-    double mean_a = 0.0;
-    bool ok = true;
-    for (int dy = -r, k = 0; dy <= r && ok; ++dy)
-      for (int dx = -r; dx <= r; ++dx, ++k) {
-        const Eigen::Vector2d p = x + Eigen::Vector2d(dx, dy);
-        Sample(grey_a, p.x(), p.y(), &wa[size_t(k)]);
-        const Eigen::Vector3d w = *H * p.homogeneous();
-        if (std::abs(w.z()) < 1e-12) {
-          ok = false;
-          break;
-        }
-        offset[size_t(k)] = w.hnormalized() - q;
-        mean_a += wa[size_t(k)];
-      }
-    if (!ok) {
-      ++stats.no_plane;
-      continue;
-    }
-    mean_a /= double(wa.size());
-    double var_a = 0.0;
-    for (double& v : wa) {
-      v -= mean_a;
-      var_a += v * v;
-    }
-    if (std::sqrt(var_a / double(wa.size())) < o.min_contrast) {
+    if (window->Contrast() < o.min_contrast) {
       ++stats.flat;
       continue;
     }
+    const Eigen::Vector2d q = window->centre;
     const Eigen::Vector3d l = F_b_from_a * x.homogeneous();
     const double norm = l.head<2>().norm();
     if (!(norm > 0.0)) {
@@ -253,23 +210,10 @@ std::vector<CornerMatch> MatchCorners(const cv::Mat& grey_a, const cv::Mat& grey
     }
     std::sort(cand.begin(), cand.end());
     for (int j : cand) {
-      const Eigen::Vector2d& y = corners_b[size_t(j)];
-      double mean_b = 0.0;
-      bool inside = true;
-      for (size_t k = 0; k < wa.size() && inside; ++k) {
-        const Eigen::Vector2d p = y + offset[k];
-        inside = Sample(grey_b, p.x(), p.y(), &wb[k]);
-        mean_b += wb[k];
-      }
-      if (!inside) continue;
-      mean_b /= double(wb.size());
-      double var_b = 0.0, cross = 0.0;
-      for (size_t k = 0; k < wb.size(); ++k) {
-        const double v = wb[k] - mean_b;
-        var_b += v * v;
-        cross += wa[k] * v;
-      }
-      const Scored s{int(i), j, var_b > 0.0 ? cross / std::sqrt(var_a * var_b) : -1.0};
+      const std::optional<double> ncc =
+          matching::Correlate(*window, grey_b, corners_b[size_t(j)], &wb);
+      if (!ncc) continue;
+      const Scored s{int(i), j, *ncc};
       offer(&best_a[i], &second_a[i], s);
       offer(&best_b[size_t(j)], &second_b[size_t(j)], s);
     }

@@ -734,54 +734,55 @@ void Service::Compute(const Request& req, const std::string& name, bool render,
                       std::function<void(Response)> done) {
   SceneSnapshot v = store_.Find(name);
   if (!v) throw SceneNotFound(name);
-  auto body = std::make_shared<json>();
-  try {
-    *body = json::parse(req.body);
-  } catch (const json::exception& e) {
-    throw ApiError(400, "invalid_json", std::string("the body is not valid JSON: ") + e.what(),
-                   "body");
-  }
-  if (!body->is_object())
-    throw ApiError(400, "invalid_json",
-                   "the body must be a JSON object (the seeds document {\"width\", \"height\", "
-                   "\"seeds\": [{\"id\", \"x\", \"y\"}]})",
-                   "body");
+  auto body = std::make_shared<json>(ParseJsonObject(
+      req.body, "the seeds document {\"width\", \"height\", \"seeds\": [{\"id\", \"x\", \"y\"}]}"));
   RenderOptions options;
   if (render) options = ParseRenderOptions(*body);
+  RunOnRenderQueue(
+      v, name,
+      [this, body, options, render](WorkerState* worker, const LoadedScene& scene, Response& r,
+                                    StageTimes& timing) {
+        if (render) {
+          if (!worker) throw EngineUnavailable("render worker without engine state");
+          RenderOutput out = engine_.Render(*worker, scene, *body, options);
+          r.status = 200;
+          r.body = std::move(out.bytes);
+          r.content_type = out.content_type;
+          for (auto& s : out.timing_ms)
+            timing.push_back(s);
+          // Structured-field dictionary and list (RFC 8941): "drawn=254, total=296, ...".
+          std::string triangles, sources;
+          for (const auto& [k, n] : out.triangles)
+            triangles += (triangles.empty() ? "" : ", ") + k + "=" + std::to_string(n);
+          for (const int view : out.sources)
+            sources += (sources.empty() ? "" : ", ") + std::to_string(view);
+          r.headers.push_back({"X-Sparseview-Triangles", triangles});
+          r.headers.push_back({"X-Sparseview-Sources", sources});
+        } else {
+          json report = engine_.Transfer(scene, *body);
+          if (auto it = report.find("timing_ms"); it != report.end() && it->is_object())
+            for (auto s = it->begin(); s != it->end(); ++s)
+              if (s.value().is_number() && s.key() != "total")
+                timing.push_back({s.key(), s.value().get<double>()});
+          r = JsonResponse(200, report);
+        }
+      },
+      std::move(done));
+}
+
+void Service::RunOnRenderQueue(const SceneSnapshot& v, const std::string& name, SceneWork work,
+                               std::function<void(Response)> done) {
   const auto queued = Clock::now();
   const bool ok = render_queue_.TrySubmit(
-      [this, v, body, options, render, done, queued, name](WorkerState* worker) {
+      [this, v, name, work = std::move(work), done = std::move(done), queued](WorkerState* worker) {
         const double queue_ms = MsSince(queued);
         const auto t0 = Clock::now();
         Response r;
-        std::vector<std::pair<std::string, double>> timing = {{"queue", queue_ms}};
+        StageTimes timing = {{"queue", queue_ms}};
         try {
           std::shared_ptr<const LoadedScene> scene = store_.Acquire(v);
           timing.push_back({"load", MsSince(t0)});
-          if (render) {
-            if (!worker) throw EngineUnavailable("render worker without engine state");
-            RenderOutput out = engine_.Render(*worker, *scene, *body, options);
-            r.status = 200;
-            r.body = std::move(out.bytes);
-            r.content_type = out.content_type;
-            for (auto& s : out.timing_ms)
-              timing.push_back(s);
-            // Structured-field dictionary and list (RFC 8941): "drawn=254, total=296, ...".
-            std::string triangles, sources;
-            for (const auto& [k, n] : out.triangles)
-              triangles += (triangles.empty() ? "" : ", ") + k + "=" + std::to_string(n);
-            for (const int view : out.sources)
-              sources += (sources.empty() ? "" : ", ") + std::to_string(view);
-            r.headers.push_back({"X-Sparseview-Triangles", triangles});
-            r.headers.push_back({"X-Sparseview-Sources", sources});
-          } else {
-            json report = engine_.Transfer(*scene, *body);
-            if (auto it = report.find("timing_ms"); it != report.end() && it->is_object())
-              for (auto s = it->begin(); s != it->end(); ++s)
-                if (s.value().is_number() && s.key() != "total")
-                  timing.push_back({s.key(), s.value().get<double>()});
-            r = JsonResponse(200, report);
-          }
+          work(worker, *scene, r, timing);
           // The request may have grown the scene's caches (meshes, subsets): count them.
           store_.Remeasure(v, scene.get(), engine_.Measure(*scene));
           timing.push_back({"total", queue_ms + MsSince(t0)});

@@ -141,6 +141,16 @@ class Service {
   // POST /v1/scenes/{name}/seeds with a photo (server/http/service_seeds.cc): the seeds that
   // render that photo's viewpoint, computed on the render queue.
   void PhotoSeeds(const Request& req, const std::string& name, std::function<void(Response)> done);
+  // The one way a handler runs scene work on the render queue: `work` gets the loaded scene
+  // (queue wait and load timed into `timing`, which it extends); afterwards the scene's memory is
+  // re-counted (a request may grow its caches), the stages go to the metrics and Server-Timing,
+  // anything thrown is mapped by ErrorFromException, and `done` is called once. A full queue
+  // throws 503 overloaded at once.
+  using StageTimes = std::vector<std::pair<std::string, double>>;
+  using SceneWork = std::function<void(WorkerState* worker, const LoadedScene& scene, Response& r,
+                                       StageTimes& timing)>;
+  void RunOnRenderQueue(const SceneSnapshot& v, const std::string& name, SceneWork work,
+                        std::function<void(Response)> done);
   void Finish(const Request& req, Response& resp) const;  // CORS, request id, close.
 
   ServiceOptions options_;

@@ -1,12 +1,12 @@
 // POST /v1/scenes/{name}/seeds with a photo (image/*) as the body: the seeds document that renders
 // the viewpoint of that photo (core/photos/photo_seeds.h), ready to POST to .../render. Optional
 // query: ?sources=0,2. Runs on the render queue (SIFT, matching: about a second per source).
-#include <chrono>
 #include <sstream>
 
 #include "core/photos/photo_io.h"
 #include "core/photos/photo_seeds.h"
 #include "core/util/error.h"
+#include "server/http/handler_support.h"
 #include "server/http/service.h"
 
 namespace sv::server {
@@ -50,43 +50,23 @@ std::vector<int> ParseSeedsQuery(const std::string& target) {
 void Service::PhotoSeeds(const Request& req, const std::string& name,
                          std::function<void(Response)> done) {
   SceneSnapshot v = store_.Find(name);
-  if (!v)
-    throw ApiError(404, "scene_not_found",
-                   "no scene named \"" + name + "\" (GET /v1/scenes lists them)", "name");
+  if (!v) throw SceneNotFound(name);
   const std::vector<int> sources = ParseSeedsQuery(req.target);
   auto body = std::make_shared<std::string>(req.body);
   const long long max_pixels = store_.options().load.max_image_pixels;
-  const auto queued = std::chrono::steady_clock::now();
-  const bool ok = render_queue_.TrySubmit(
-      [this, v, body, sources, done, queued, name, max_pixels](WorkerState*) {
-        const auto t0 = std::chrono::steady_clock::now();
-        Response r;
-        try {
-          const photos::Photo photo = photos::DecodePhoto(*body, "the request body", max_pixels);
-          std::shared_ptr<const LoadedScene> scene = store_.Acquire(v);
-          const auto t1 = std::chrono::steady_clock::now();
-          const photos::PhotoSeeds seeds = photos::SeedsFromPhoto(scene->scene, photo.bgr, sources);
-          r = JsonResponse(200, seeds.document);
-          const auto ms = [](auto a, auto b) {
-            return std::chrono::duration<double, std::milli>(b - a).count();
-          };
-          std::ostringstream timing;
-          timing.setf(std::ios::fixed);
-          timing.precision(3);
-          timing << "queue;dur=" << ms(queued, t0) << ", load;dur=" << ms(t0, t1)
-                 << ", match;dur=" << ms(t1, std::chrono::steady_clock::now());
-          r.headers.push_back({"Server-Timing", timing.str()});
-        } catch (...) {
-          r = ErrorFromException(std::current_exception());
-        }
-        r.scene = name;
-        done(std::move(r));
-      });
-  if (!ok)
-    throw ApiError(503, "overloaded",
-                   std::string("the render queue is full (") +
-                       std::to_string(render_queue_.capacity()) + " waiting); retry later",
-                   "", {{"Retry-After", std::to_string(kRetryAfterSeconds)}});
+  RunOnRenderQueue(
+      v, name,
+      [body, sources, max_pixels](WorkerState*, const LoadedScene& scene, Response& r,
+                                  StageTimes& timing) {
+        auto t = HandlerClock::now();
+        const photos::Photo photo = photos::DecodePhoto(*body, "the request body", max_pixels);
+        timing.push_back({"decode", MsSince(t)});
+        t = HandlerClock::now();
+        const photos::PhotoSeeds seeds = photos::SeedsFromPhoto(scene.scene, photo.bgr, sources);
+        timing.push_back({"match", MsSince(t)});
+        r = JsonResponse(200, seeds.document);
+      },
+      std::move(done));
 }
 
 }  // namespace sv::server

@@ -25,56 +25,37 @@ void Service::ComputeView(const Request& req, const std::string& name, bool movi
       throw ApiError(413, "movie_too_large", e.what(), e.field());
     }
   }
-  const auto queued = HandlerClock::now();
-  const bool ok = render_queue_.TrySubmit(
-      [this, v, body, movie, limits, done, queued, name](WorkerState* worker) {
-        const double queue_ms = MsSince(queued);
-        const auto t0 = HandlerClock::now();
-        Response r;
-        std::vector<std::pair<std::string, double>> timing = {{"queue", queue_ms}};
-        try {
-          std::shared_ptr<const LoadedScene> scene = store_.Acquire(v);
-          timing.push_back({"load", MsSince(t0)});
-          if (movie) {
-            if (!worker) throw EngineUnavailable("render worker without engine state");
-            MovieOutput out;
-            try {
-              out = engine_.Movie(*worker, *scene, *body, limits);
-            } catch (const RequestTooLarge& e) {
-              throw ApiError(413, "movie_too_large", e.what(), e.field());
-            }
-            r.status = 200;
-            r.body = std::move(out.bytes);
-            r.content_type = "video/mp4";
-            for (auto& s : out.timing_ms)
-              if (s.first != "total") timing.push_back(s);
-            std::string sources;
-            for (const int view : out.sources)
-              sources += (sources.empty() ? "" : ", ") + std::to_string(view);
-            r.headers.push_back({"X-Sparseview-Sources", sources});
-            r.headers.push_back({"X-Sparseview-Frames", std::to_string(out.frames)});
-            r.headers.push_back(
-                {"Content-Disposition", "attachment; filename=\"" + name + "-flyby.mp4\""});
-          } else {
-            const auto t1 = HandlerClock::now();
-            r = JsonResponse(200, engine_.Seeds(*scene, *body));
-            timing.push_back({"seeds", MsSince(t1)});
+  RunOnRenderQueue(
+      v, name,
+      [this, body, movie, limits, name](WorkerState* worker, const LoadedScene& scene, Response& r,
+                                        StageTimes& timing) {
+        if (movie) {
+          if (!worker) throw EngineUnavailable("render worker without engine state");
+          MovieOutput out;
+          try {
+            out = engine_.Movie(*worker, scene, *body, limits);
+          } catch (const RequestTooLarge& e) {
+            throw ApiError(413, "movie_too_large", e.what(), e.field());
           }
-          timing.push_back({"total", queue_ms + MsSince(t0)});
-          for (const auto& [stage, ms] : timing)
-            metrics_.ObserveStage(stage, ms / 1000.0);
-          r.headers.push_back({"Server-Timing", ServerTiming(timing)});
-        } catch (...) {
-          r = ErrorFromException(std::current_exception());
+          r.status = 200;
+          r.body = std::move(out.bytes);
+          r.content_type = "video/mp4";
+          for (auto& s : out.timing_ms)
+            if (s.first != "total") timing.push_back(s);
+          std::string sources;
+          for (const int view : out.sources)
+            sources += (sources.empty() ? "" : ", ") + std::to_string(view);
+          r.headers.push_back({"X-Sparseview-Sources", sources});
+          r.headers.push_back({"X-Sparseview-Frames", std::to_string(out.frames)});
+          r.headers.push_back(
+              {"Content-Disposition", "attachment; filename=\"" + name + "-flyby.mp4\""});
+        } else {
+          const auto t1 = HandlerClock::now();
+          r = JsonResponse(200, engine_.Seeds(scene, *body));
+          timing.push_back({"seeds", MsSince(t1)});
         }
-        r.scene = name;
-        done(std::move(r));
-      });
-  if (!ok)
-    throw ApiError(503, "overloaded",
-                   std::string("the render queue is full (") +
-                       std::to_string(render_queue_.capacity()) + " waiting); retry later",
-                   "", {{"Retry-After", std::to_string(kRetryAfterSeconds)}});
+      },
+      std::move(done));
 }
 
 }  // namespace sv::server
