@@ -3,8 +3,11 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cctype>
 #include <cerrno>
+#include <chrono>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <random>
@@ -41,6 +44,17 @@ void SyncDirectory(const std::filesystem::path& dir) {
   if (fd < 0) return;  // Best effort: some file systems do not allow opening directories.
   ::fsync(fd);
   ::close(fd);
+}
+
+std::string UniqueName() {
+  static std::atomic<std::uint64_t> counter{0};
+  thread_local std::mt19937_64 rng{std::random_device{}()};
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                      std::chrono::system_clock::now().time_since_epoch())
+                      .count();
+  std::ostringstream s;
+  s << std::hex << ns << "-" << (rng() & 0xffffffffu) << "-" << counter.fetch_add(1);
+  return s.str();
 }
 
 void WriteFileAtomic(const std::filesystem::path& path, std::string_view data) {

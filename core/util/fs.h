@@ -15,6 +15,10 @@ void WriteFileAtomic(const std::filesystem::path& path, std::string_view data);
 // Reads a whole file. Throws InputError naming the path when it cannot be read.
 std::string ReadFile(const std::filesystem::path& path);
 
+// A name no other call, thread or process makes (hex: nanoseconds since the epoch, a random
+// number, a per-process counter), for temporary files, version directories and job ids.
+std::string UniqueName();
+
 // fsyncs a directory so that renames inside it are durable.
 void SyncDirectory(const std::filesystem::path& dir);
 

@@ -1,9 +1,7 @@
 #include "server/http/jobs.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
-#include <random>
 #include <sstream>
 
 #include "core/photos/photo_import.h"
@@ -17,21 +15,6 @@
 namespace sv::server {
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-namespace {
-
-std::string NewJobId() {
-  static std::atomic<std::uint64_t> counter{0};
-  thread_local std::mt19937_64 rng{std::random_device{}()};
-  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                      std::chrono::system_clock::now().time_since_epoch())
-                      .count();
-  std::ostringstream s;
-  s << "j" << std::hex << ns << "-" << ((rng() ^ counter.fetch_add(1)) & 0xffffffffu);
-  return s.str();
-}
-
-}  // namespace
 
 bool IsValidJobId(const std::string& id) {
   if (id.size() < 17 || id.size() > 41 || id[0] != 'j') return false;
@@ -153,7 +136,7 @@ void JobStore::PruneLocked() {
 
 Job JobStore::Create(const std::string& kind, const std::string& scene, int photos) {
   Job job;
-  job.id = NewJobId();
+  job.id = "j" + UniqueName();
   job.kind = kind;
   job.scene = scene;
   job.photos = photos;

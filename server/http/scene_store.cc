@@ -12,7 +12,6 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
-#include <random>
 #include <set>
 #include <sstream>
 
@@ -27,17 +26,6 @@ namespace {
 
 bool IsAsciiAlnum(char c) {
   return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9');
-}
-
-std::string UniqueId() {
-  static std::atomic<std::uint64_t> counter{0};
-  thread_local std::mt19937_64 rng{std::random_device{}()};
-  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                      std::chrono::system_clock::now().time_since_epoch())
-                      .count();
-  std::ostringstream s;
-  s << std::hex << ns << "-" << (rng() & 0xffffffffu) << "-" << counter.fetch_add(1);
-  return s.str();
 }
 
 std::string Errno() {
@@ -152,7 +140,7 @@ SceneStore::~SceneStore() {
 }
 
 fs::path SceneStore::NewTempPath(const std::string& prefix) const {
-  return tmp_dir_ / (prefix + "-" + UniqueId());
+  return tmp_dir_ / (prefix + "-" + UniqueName());
 }
 
 void SceneStore::Open() {
@@ -181,7 +169,7 @@ void SceneStore::Open() {
       fs::remove_all(p, ec);  // Older layout: uploads directly in tmp/.
     }
   }
-  const std::string me = "replica-" + std::to_string(::getpid()) + "-" + UniqueId();
+  const std::string me = "replica-" + std::to_string(::getpid()) + "-" + UniqueName();
   tmp_dir_ = tmp_root_ / me;
   tmp_lock_fd_ = LockFile(tmp_root_ / (me + ".lock"), LOCK_EX);
   fs::create_directories(tmp_dir_);
@@ -530,7 +518,7 @@ void SceneStore::ReplaceLocked(const std::string& name, SceneSnapshot v, SceneSn
 
 SceneStore::PutResult SceneStore::Commit(const std::string& name, const fs::path& staging) {
   if (!IsValidSceneName(name)) throw InputError("invalid scene name \"" + name + "\"", "name");
-  const fs::path final_dir = versions_dir_ / (name + "." + UniqueId());
+  const fs::path final_dir = versions_dir_ / (name + "." + UniqueName());
   Prepared p = LoadDir(staging, final_dir);  // Validates completely before anything is published.
 
   SceneSnapshot old;  // Destroyed after the locks below: may remove a directory.
@@ -635,7 +623,7 @@ bool SceneStore::Remove(const std::string& name) {
 
 void SceneStore::BumpGeneration() {
   // A unique token, not a counter: writers need no common lock, and readers only compare.
-  const std::string token = options_.replica + " " + UniqueId() + "\n";
+  const std::string token = options_.replica + " " + UniqueName() + "\n";
   WriteFileAtomic(options_.data_dir / "generation", token);
   std::lock_guard<std::mutex> g(generation_mutex_);
   generation_seen_.clear();  // Our own change: the next sync re-reads once (harmless).
