@@ -130,9 +130,10 @@ int main(int argc, char** argv) {
     }
 
     std::printf(
-        "| scene | size | sources drawn | triangles drawn | transfer | plan | draw | readback | "
+        "| scene | size | mode | sources drawn | triangles drawn | transfer | plan | draw | "
+        "readback | "
         "hole fill | PNG encode | JPEG encode | total (JPEG) p50 / p90 |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     std::vector<std::string> memory_lines;
     for (const BenchScene& b : scenes) {
       const auto t0 = Clock::now();
@@ -154,42 +155,48 @@ int main(int argc, char** argv) {
       const NovelViewPlan full = PlanNovelView(b.scene, pre, b.seeds);
       const std::vector<int> used = full.transfer.views;
       for (const auto& [w, h] : std::vector<std::pair<int, int>>{{768, 576}, {1920, 1080}}) {
-        for (size_t n = 1; n <= used.size(); ++n) {
-          NovelViewOptions nv;
-          nv.width = w;
-          nv.height = h;
-          nv.draw_sources.assign(used.begin(), used.begin() + long(n));
-          std::map<std::string, std::vector<double>> st;
-          std::vector<double> total;
-          int drawn = 0;
-          for (int r = 0; r < runs + 1; ++r) {
-            const NovelViewPlan plan = PlanNovelView(b.scene, pre, b.seeds, nv);
-            NovelViewOutputOptions out;
-            out.encode.format = codec::ImageFormat::kJpeg;
-            RenderedNovelView img = RenderNovelView(renderer, *textures, plan, out);
-            const auto e0 = Clock::now();
-            codec::EncodeOptions png;
-            (void)codec::EncodeImage(img.bgra, png);
-            const double png_ms =
-                std::chrono::duration<double, std::milli>(Clock::now() - e0).count();
-            if (r == 0) continue;  // warm-up
-            double sum = 0;
-            for (const auto& [k, v] : plan.timing_ms)
-              st[k].push_back(v), sum += v;
-            for (const auto& [k, v] : img.timing_ms)
-              st[k].push_back(v), sum += v;
-            st["png"].push_back(png_ms);
-            total.push_back(sum);
-            drawn = plan.plan.counts.drawn;
+        for (size_t n = 1; n <= used.size(); ++n)
+          for (const bool interactive : {false, true}) {
+            NovelViewOptions nv;
+            nv.width = w;
+            nv.height = h;
+            nv.draw_sources.assign(used.begin(), used.begin() + long(n));
+            std::map<std::string, std::vector<double>> st;
+            std::vector<double> total;
+            int drawn = 0;
+            for (int r = 0; r < runs + 1; ++r) {
+              const NovelViewPlan plan = PlanNovelView(b.scene, pre, b.seeds, nv);
+              NovelViewOutputOptions out;
+              out.encode.format = codec::ImageFormat::kJpeg;
+              if (interactive) {
+                UseInteractiveSettings(&out);
+                out.encode.jpeg_quality = kInteractiveJpegQuality;
+              }
+              RenderedNovelView img = RenderNovelView(renderer, *textures, plan, out);
+              const auto e0 = Clock::now();
+              codec::EncodeOptions png;
+              (void)codec::EncodeImage(img.bgra, png);
+              const double png_ms =
+                  std::chrono::duration<double, std::milli>(Clock::now() - e0).count();
+              if (r == 0) continue;  // warm-up
+              double sum = 0;
+              for (const auto& [k, v] : plan.timing_ms)
+                st[k].push_back(v), sum += v;
+              for (const auto& [k, v] : img.timing_ms)
+                st[k].push_back(v), sum += v;
+              st["png"].push_back(png_ms);
+              total.push_back(sum);
+              drawn = plan.plan.counts.drawn;
+            }
+            std::printf(
+                "| %s | %dx%d | %s | %zu | %d | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | "
+                "%.1f / %.1f |\n",
+                b.name.c_str(), w, h, interactive ? "interactive" : "still", n, drawn,
+                Median(st["transfer"]), Median(st["plan"]), Median(st["draw"]),
+                Median(st["readback"]), Median(st["fill"]), Median(st["png"]), Median(st["encode"]),
+                Median(total), P90(total));
+            std::fflush(stdout);
           }
-          std::printf(
-              "| %s | %dx%d | %zu | %d | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.1f / "
-              "%.1f |\n",
-              b.name.c_str(), w, h, n, drawn, Median(st["transfer"]), Median(st["plan"]),
-              Median(st["draw"]), Median(st["readback"]), Median(st["fill"]), Median(st["png"]),
-              Median(st["encode"]), Median(total), P90(total));
-          std::fflush(stdout);
-        }
       }
     }
     std::printf(

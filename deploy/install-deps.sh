@@ -14,6 +14,7 @@ runtime_packages=(
   libgmp10 libmpfr6
   libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri libosmesa6 libglvnd0
   libpng16-16 libturbojpeg0
+  libssl3  # SHA-256 of the render answers' ETags (server/http/render_cache.cc)
 )
 
 packages=(
@@ -22,7 +23,7 @@ packages=(
   libegl-dev libegl-mesa0 libgl-dev libgles-dev libgl1-mesa-dri libosmesa6-dev libglvnd-dev
   libboost-dev libboost-system-dev
   nlohmann-json3-dev libcli11-dev
-  libpng-dev libturbojpeg0-dev
+  libpng-dev libturbojpeg0-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format curl wrk ccache
 )

@@ -371,7 +371,14 @@ paths:
     post:
       operationId: render
       summary: Render the novel view the seeds or a view specification define.
-      description: The body is the seeds document, or a view request with "view" (view.schema.json) instead of "seeds", plus output options (render_request.schema.json). The answer is the image, with a Server-Timing header per stage (queue, load, transfer, plan, draw, readback, encode, total), the render plan's triangle counts (X-Sparseview-Triangles) and the source views drawn (X-Sparseview-Sources).
+      description: The body is the seeds document, or a view request with "view" (view.schema.json) instead of "seeds", plus output options (render_request.schema.json; "interactive" true for a frame shown while the user moves). The answer is the image, with a Server-Timing header per stage (queue, load, transfer, plan, draw, readback, encode, total; "cache" when the answer came from the render cache), the render plan's triangle counts (X-Sparseview-Triangles) and the source views drawn (X-Sparseview-Sources). A render is a pure function of the scene version, the request and the renderer, so every answer carries a strong ETag (a hash of exactly those) and Cache-Control no-cache; a request with that tag in If-None-Match is answered 304 without rendering, and a repeated request without it is answered from a bounded in-memory cache (serve --render-cache; counted in /metrics as sparseview_render_cache_requests_total). Rendering changes no state, so the 304 that RFC 9110 gives GET is given to this POST too (where RFC 9110 would answer an unsafe method 412).
+      parameters:
+        - name: If-None-Match
+          in: header
+          required: false
+          description: ETags of earlier answers (or "*"); when one matches this request's, the answer is 304.
+          schema:
+            type: string
       requestBody:
         required: true
         content:
@@ -393,6 +400,14 @@ paths:
               description: The source views drawn, as an RFC 8941 list of view indices, e.g. `0, 2`.
               schema:
                 type: string
+            ETag:
+              description: Strong entity tag of this answer (32 hex digits in quotes).
+              schema:
+                type: string
+            Cache-Control:
+              description: "no-cache: keep it, but revalidate with If-None-Match (the scene can be replaced)."
+              schema:
+                type: string
           content:
             image/png:
               schema:
@@ -402,6 +417,15 @@ paths:
               schema:
                 type: string
                 format: binary
+        '304':
+          description: Not modified - the If-None-Match tag is this request's; no body.
+          headers:
+            ETag:
+              schema:
+                type: string
+            Cache-Control:
+              schema:
+                type: string
         '400':
           $ref: "#/components/responses/Error"
         '404':

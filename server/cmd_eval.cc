@@ -11,6 +11,7 @@
 
 #include "core/codec/codec.h"
 #include "core/eval/leave_one_out.h"
+#include "core/pipeline/render_novel_view.h"
 #include "core/render/gl_context.h"
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
@@ -45,6 +46,7 @@ struct EvalArgs {
   bool no_groups = false;
   double replan_below = -1, replan_min = -1;
   float blend_power = 1.0f;
+  bool interactive = false;
 };
 
 void WriteBytes(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes) {
@@ -73,6 +75,7 @@ void RunEval(const EvalArgs& a) {
   o.novel.densify = !a.no_densify;
   o.output.render.filter = render::ParseTextureFilter(a.filter, "--filter");
   o.output.render.composition = render::ParseComposition(a.composition, "--composition");
+  if (a.interactive) UseInteractiveSettings(&o.output);
 
   if (a.panel_width < 64 || a.panel_width > 4096)
     throw InputError("--panel-width: " + std::to_string(a.panel_width) + " is not in 64..4096");
@@ -169,7 +172,8 @@ void AddEvalCommand(CLI::App& app) {
                   "directory for eval.json, contact_sheet.png and the renders (view_K.png)");
   cmd->add_option("--method", args->method,
                   "transfer method: all-seeds (default), paper, epipolar");
-  cmd->add_option("--msaa", args->msaa, "MSAA samples (1 = off)")->capture_default_str();
+  auto* msaa =
+      cmd->add_option("--msaa", args->msaa, "MSAA samples (1 = off)")->capture_default_str();
   cmd->add_option("--panel-width", args->panel_width, "contact sheet panel width in pixels")
       ->capture_default_str();
   cmd->add_flag("--depth", args->depth,
@@ -200,9 +204,14 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--composition", args->composition,
                   "how sources combine: blend (default), best, priority (comparisons)")
       ->capture_default_str();
-  cmd->add_option("--filter", args->filter,
-                  "texture filter: auto, bilinear, trilinear, anisotropic (comparisons)")
-      ->capture_default_str();
+  auto* filter =
+      cmd->add_option("--filter", args->filter,
+                      "texture filter: auto, bilinear, trilinear, anisotropic (comparisons)")
+          ->capture_default_str();
+  cmd->add_flag("--interactive", args->interactive,
+                "score the interactive request mode (no MSAA, bilinear; its PSNR cost)")
+      ->excludes(msaa)
+      ->excludes(filter);
   cmd->add_option("--gl", args->gl, "GL backend: auto (EGL, then OSMesa), egl or osmesa")
       ->capture_default_str();
   cmd->callback([args] { RunEval(*args); });

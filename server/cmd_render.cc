@@ -37,9 +37,10 @@ struct RenderArgs {
   std::string method;
   std::string composition = "blend";
   int msaa = 4;
-  int quality = codec::kDefaultJpegQuality;
+  int quality = 0;  // 0: codec::kDefaultJpegQuality, kInteractiveJpegQuality with --interactive.
   std::string background = "0,0,0";
   bool no_tjunctions = false;
+  bool interactive = false;
 };
 
 void RunRender(const RenderArgs& a) {
@@ -61,9 +62,12 @@ void RunRender(const RenderArgs& a) {
     throw InputError("--msaa: " + std::to_string(a.msaa) + " is not in 1..16");
   out_opt.render.msaa_samples = a.msaa;
   out_opt.encode.format = codec::ImageFormatFromPath(a.out);
-  if (a.quality < 1 || a.quality > 100)
+  if (a.quality != 0 && (a.quality < 1 || a.quality > 100))
     throw InputError("--quality: " + std::to_string(a.quality) + " is not in 1..100");
-  out_opt.encode.jpeg_quality = a.quality;
+  if (a.interactive) UseInteractiveSettings(&out_opt);
+  out_opt.encode.jpeg_quality =
+      a.quality != 0 ? a.quality
+                     : (a.interactive ? kInteractiveJpegQuality : codec::kDefaultJpegQuality);
   out_opt.encode.background = codec::ParseRgb(a.background, "--background");
   render::GlContextOptions gl;
   gl.backend = render::ParseGlBackend(a.gl, "--gl");
@@ -189,8 +193,16 @@ void AddRenderCommand(CLI::App& app) {
   cmd->add_option("--composition", args->composition,
                   "how sources combine: blend (default), best (per sample), priority")
       ->capture_default_str();
-  cmd->add_option("--msaa", args->msaa, "MSAA samples (1 = off)")->capture_default_str();
-  cmd->add_option("--quality", args->quality, "JPEG quality 1..100")->capture_default_str();
+  auto* msaa =
+      cmd->add_option("--msaa", args->msaa, "MSAA samples (1 = off)")->capture_default_str();
+  cmd->add_option("--quality", args->quality,
+                  "JPEG quality 1..100 (default " + std::to_string(codec::kDefaultJpegQuality) +
+                      ", " + std::to_string(kInteractiveJpegQuality) + " with --interactive)");
+  cmd->add_flag("--interactive", args->interactive,
+                "the fast settings of a frame shown while the user moves: no MSAA, bilinear "
+                "texture lookups, JPEG quality " +
+                    std::to_string(kInteractiveJpegQuality))
+      ->excludes(msaa);
   cmd->add_option("--background", args->background,
                   "JPEG background for uncovered pixels: r,g,b or #rrggbb")
       ->capture_default_str();

@@ -62,6 +62,11 @@ void AddServeCommand(CLI::App& app) {
   cmd->add_option("--body-limit", *body_limit, "Largest transfer/render request body, e.g. 1MiB")
       ->transform(CLI::AsSizeValue(false))
       ->default_str("1MiB");
+  cmd->add_option("--render-cache", opts->service.render_cache_bytes,
+                  "Memory for encoded render answers kept for repeated requests, e.g. 64MiB "
+                  "(0: none; ETags and 304 still work)")
+      ->transform(CLI::AsSizeValue(false))
+      ->default_str("64MiB");
   cmd->add_option("--header-limit", opts->http.header_limit, "Largest request header (bytes)")
       ->capture_default_str()
       ->check(CLI::Range(1024, 1 << 20));

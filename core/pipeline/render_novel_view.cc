@@ -62,6 +62,11 @@ void DrawOverlays(cv::Mat& bgra, render::Renderer& renderer, const NovelViewPlan
 
 }  // namespace
 
+void UseInteractiveSettings(NovelViewOutputOptions* options) {
+  options->render.msaa_samples = 1;
+  options->render.filter = render::TextureFilter::kBilinear;
+}
+
 RenderedNovelView RenderNovelView(render::Renderer& renderer, const render::SceneTextures& textures,
                                   const NovelViewPlan& plan,
                                   const NovelViewOutputOptions& options) {

@@ -39,6 +39,15 @@ struct RenderedNovelView {
   int filled_pixels = 0;  // Disocclusion fill.
 };
 
+// The interactive request mode (`"interactive": true`, `render --interactive`): the settings of a
+// frame shown while the user moves, where latency matters more than antialiased edges. No MSAA
+// (one sample per pixel: the draw and resolve of 4 samples is most of the draw on llvmpipe) and
+// plain bilinear lookups (no mipmap level selection). Measured on the leave-one-out scenes
+// (`sparseview eval --interactive`): demo -0.02 dB, 5-view occlusion scene -0.09 dB mean PSNR.
+// JPEG quality kInteractiveJpegQuality where the request does not give one.
+inline constexpr int kInteractiveJpegQuality = 75;
+void UseInteractiveSettings(NovelViewOutputOptions* options);
+
 // Throws what Renderer::Render and EncodeImage throw (InputError for bad options, GlError).
 RenderedNovelView RenderNovelView(render::Renderer& renderer, const render::SceneTextures& textures,
                                   const NovelViewPlan& plan,

@@ -23,6 +23,7 @@
 #include "core/util/error.h"
 #include "core/util/fs.h"
 #include "core/views/view_seeds.h"
+#include "server/http/render_cache.h"
 
 namespace sv::server {
 
@@ -69,7 +70,8 @@ const std::set<std::string>& TransferFields() {
   return f;
 }
 const std::set<std::string>& RenderOptionFields() {
-  static const std::set<std::string> f = {"format", "quality", "overlay", "background"};
+  static const std::set<std::string> f = {"format", "quality", "overlay", "background",
+                                          "interactive"};
   return f;
 }
 
@@ -126,6 +128,13 @@ Engine::~Engine() = default;
 
 bool Engine::RenderAvailable() const {
   return impl_->group != nullptr;
+}
+
+std::string Engine::RendererIdentity() const {
+  static const std::string build = ExecutableBuildId();
+  if (!impl_->group) return build + "|no GL";
+  const auto& info = impl_->group->info();
+  return build + "|" + info.platform + "|" + info.renderer + "|" + info.version;
 }
 
 nlohmann::json Engine::Readiness() const {
@@ -322,7 +331,11 @@ RenderOutput Engine::Render(WorkerState& worker, const LoadedScene& scene,
   NovelViewOutputOptions out;
   out.encode.format =
       options.format == "jpeg" ? codec::ImageFormat::kJpeg : codec::ImageFormat::kPng;
-  out.encode.jpeg_quality = options.quality;
+  if (options.interactive) UseInteractiveSettings(&out);
+  out.encode.jpeg_quality =
+      options.quality != 0
+          ? options.quality
+          : (options.interactive ? kInteractiveJpegQuality : codec::kDefaultJpegQuality);
   out.encode.background = {std::uint8_t(options.background[0]), std::uint8_t(options.background[1]),
                            std::uint8_t(options.background[2])};
   std::string overlay;

@@ -51,8 +51,11 @@ struct LoadedScene {
 
 // Output options of POST /render that the server validates (proto/render_request.schema.json).
 struct RenderOptions {
-  std::string format = "png";        // png | jpeg
-  int quality = 90;                  // JPEG quality 1..100.
+  std::string format = "png";  // png | jpeg
+  int quality = 0;  // JPEG quality 1..100; 0 = the mode's default (90 still, 75 interactive).
+  // The interactive mode (UseInteractiveSettings in core/pipeline/render_novel_view.h): a frame
+  // shown while the user moves.
+  bool interactive = false;
   std::vector<std::string> overlay;  // triangles, gaps, uncertainty, epipolar.
   // Uncovered pixels of a JPEG (PNG leaves them transparent), RGB.
   std::array<int, 3> background = {0, 0, 0};
@@ -118,6 +121,10 @@ class Engine {
   // Whether transfers / renders can run (renders: the GL share group was created).
   static bool TransferBuilt() { return true; }
   bool RenderAvailable() const;
+
+  // What, besides the scene and the request, decides a render's bytes (render_cache.h): the
+  // binary's build id and the GL renderer and version.
+  std::string RendererIdentity() const;
 
   // Readiness for GET /readyz: {"ok": bool, "detail": "..."}; checks the GL share group when
   // rendering is built.

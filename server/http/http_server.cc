@@ -373,7 +373,9 @@ class Session : public std::enable_shared_from_this<Session> {
     const bool close = r.close || !keep_alive_ || server_.draining;
     res->keep_alive(!close);
     res->body() = std::move(r.body);
-    res->prepare_payload();
+    // 204 and 304 have no content and carry no Content-Length (RFC 9110 8.6: a 304's would
+    // have to be the length of the 200 it stands for); the others get their length.
+    if (r.status != 204 && r.status != 304) res->prepare_payload();
     const std::uint64_t bytes_out = res->body().size();
     r.body.clear();
     if (req_.method.empty()) req_.method = "-";

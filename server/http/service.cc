@@ -152,7 +152,7 @@ const std::vector<RouteSpec>& Routes() {
        "render",
        BodyKind::kJson,
        false,
-       {200, 400, 404, 413, 415, 422, 503}},
+       {200, 304, 400, 404, 413, 415, 422, 503}},
       // A view specification's seeds (application/json; server/http/view_handlers.cc) or the
       // seeds of a photo that is not in the scene (image/*; server/http/service_seeds.cc).
       {"POST",
@@ -222,6 +222,12 @@ RenderOptions ParseRenderOptions(const json& body) {
       throw ApiError(400, "invalid_field",
                      "quality must be an integer in [1, 100], got " + it->dump(), "quality");
     o.quality = static_cast<int>(it->get<double>());
+  }
+  if (auto it = body.find("interactive"); it != body.end()) {
+    if (!it->is_boolean())
+      throw ApiError(400, "invalid_field", "interactive must be true or false, got " + it->dump(),
+                     "interactive");
+    o.interactive = it->get<bool>();
   }
   if (auto it = body.find("overlay"); it != body.end()) {
     static const std::set<std::string> known = {"triangles", "gaps", "uncertainty", "epipolar"};
@@ -336,7 +342,8 @@ Service::Service(ServiceOptions options, SceneStore& store, const Engine& engine
       render_queue_(render_queue),
       upload_queue_(upload_queue),
       metrics_(metrics),
-      log_(log) {}
+      log_(log),
+      render_cache_(options_.render_cache_bytes) {}
 
 std::size_t Service::BodyLimit(const RouteMatch& m, const Request& head) const {
   if (m.route && m.route->body == BodyKind::kUpload) return options_.upload_limit;
@@ -544,6 +551,23 @@ Response Service::MetricsText() const {
        "Renders and transfers running or waiting for a worker on this replica.", "",
        static_cast<double>(render_queue_.busy()) + static_cast<double>(render_queue_.depth())},
   };
+  const RenderCacheStats c = render_cache_.Stats();
+  samples.push_back({"sparseview_render_cache_requests_total", "counter",
+                     "Render requests answered from the render cache (hit), rendered (miss), or "
+                     "answered 304 to If-None-Match (not_modified).",
+                     "result=\"hit\"", static_cast<double>(c.hits)});
+  samples.push_back({"sparseview_render_cache_requests_total", "counter", "", "result=\"miss\"",
+                     static_cast<double>(c.misses)});
+  samples.push_back({"sparseview_render_cache_requests_total", "counter", "",
+                     "result=\"not_modified\"", static_cast<double>(c.not_modified)});
+  samples.push_back({"sparseview_render_cache_entries", "gauge", "Encoded renders kept.", "",
+                     static_cast<double>(c.entries)});
+  samples.push_back({"sparseview_render_cache_bytes", "gauge",
+                     "Bytes the kept renders take (budget: --render-cache).", "",
+                     static_cast<double>(c.bytes)});
+  samples.push_back({"sparseview_render_cache_evictions_total", "counter",
+                     "Renders dropped from the cache to keep it within its budget.", "",
+                     static_cast<double>(c.evictions)});
   for (const WorkQueue* q : {&render_queue_, &upload_queue_}) {
     const std::string l = "queue=\"" + q->name() + "\"";
     samples.push_back({"sparseview_queue_depth", "gauge", "Jobs waiting for a worker.", l,
@@ -737,11 +761,42 @@ void Service::Compute(const Request& req, const std::string& name, bool render,
   auto body = std::make_shared<json>(ParseJsonObject(
       req.body, "the seeds document {\"width\", \"height\", \"seeds\": [{\"id\", \"x\", \"y\"}]}"));
   RenderOptions options;
-  if (render) options = ParseRenderOptions(*body);
+  std::string etag;
+  if (render) {
+    options = ParseRenderOptions(*body);
+    // A render is a pure function of the scene version, the request and the renderer: answer a
+    // known one without a render worker (render_cache.h).
+    const auto t0 = Clock::now();
+    etag = RenderEntityTag(name, v->version_id(), engine_.RendererIdentity(), *body);
+    if (IfNoneMatchMatches(req.Header("if-none-match"), etag)) {
+      render_cache_.CountNotModified();
+      Response r;
+      r.status = 304;
+      r.content_type.clear();
+      r.headers = {{"ETag", etag},
+                   {"Cache-Control", kRenderCacheControl},
+                   {"Server-Timing", ServerTiming({{"etag", MsSince(t0)}})}};
+      r.scene = name;
+      done(std::move(r));
+      return;
+    }
+    if (auto hit = render_cache_.Find(etag)) {
+      Response r;
+      r.body = hit->body;
+      r.content_type = hit->content_type;
+      r.headers = hit->headers;
+      r.headers.push_back({"ETag", etag});
+      r.headers.push_back({"Cache-Control", kRenderCacheControl});
+      r.headers.push_back({"Server-Timing", ServerTiming({{"cache", MsSince(t0)}})});
+      r.scene = name;
+      done(std::move(r));
+      return;
+    }
+  }
   RunOnRenderQueue(
       v, name,
-      [this, body, options, render](WorkerState* worker, const LoadedScene& scene, Response& r,
-                                    StageTimes& timing) {
+      [this, body, options, render, etag](WorkerState* worker, const LoadedScene& scene,
+                                          Response& r, StageTimes& timing) {
         if (render) {
           if (!worker) throw EngineUnavailable("render worker without engine state");
           RenderOutput out = engine_.Render(*worker, scene, *body, options);
@@ -758,6 +813,13 @@ void Service::Compute(const Request& req, const std::string& name, bool render,
             sources += (sources.empty() ? "" : ", ") + std::to_string(view);
           r.headers.push_back({"X-Sparseview-Triangles", triangles});
           r.headers.push_back({"X-Sparseview-Sources", sources});
+          auto cached = std::make_shared<CachedRender>();
+          cached->body = r.body;
+          cached->content_type = r.content_type;
+          cached->headers = r.headers;
+          render_cache_.Insert(etag, std::move(cached));
+          r.headers.push_back({"ETag", etag});
+          r.headers.push_back({"Cache-Control", kRenderCacheControl});
         } else {
           json report = engine_.Transfer(scene, *body);
           if (auto it = report.find("timing_ms"); it != report.end() && it->is_object())
@@ -817,11 +879,11 @@ void Service::Finish(const Request& req, Response& r) const {
   r.headers.push_back({"Vary", "Origin"});
   r.headers.push_back({"Access-Control-Expose-Headers",
                        "Server-Timing, Retry-After, Location, X-Request-Id, "
-                       "X-Sparseview-Triangles, X-Sparseview-Sources, X-Sparseview-Replica"});
+                       "X-Sparseview-Triangles, X-Sparseview-Sources, X-Sparseview-Replica, ETag"});
   if (req.method == "OPTIONS") {
     r.headers.push_back({"Access-Control-Allow-Methods", "GET, PUT, DELETE, POST, OPTIONS"});
-    r.headers.push_back(
-        {"Access-Control-Allow-Headers", "Authorization, Content-Type, X-Request-Id"});
+    r.headers.push_back({"Access-Control-Allow-Headers",
+                         "Authorization, Content-Type, X-Request-Id, If-None-Match"});
     r.headers.push_back({"Access-Control-Max-Age", "600"});
   }
 }

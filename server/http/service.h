@@ -16,6 +16,7 @@
 #include "server/http/engine.h"
 #include "server/http/message.h"
 #include "server/http/metrics.h"
+#include "server/http/render_cache.h"
 #include "server/http/scene_store.h"
 #include "server/http/work_queue.h"
 
@@ -38,6 +39,7 @@ inline constexpr std::size_t kDefaultUploadLimit = 256u << 20;  // PUT scene: 25
 inline constexpr int kRetryAfterSeconds = 1;
 // POST .../seeds with a photo: 32 MiB.
 inline constexpr std::size_t kDefaultImageBodyLimit = 32u << 20;
+inline constexpr std::size_t kDefaultRenderCacheBytes = 64u << 20;
 
 struct ServiceOptions {
   std::string token;                      // Bearer token for PUT and DELETE; empty: open.
@@ -48,6 +50,8 @@ struct ServiceOptions {
   // X-Sparseview-Replica on every response: which replica answered (behind a load balancer).
   std::string replica;
   std::size_t image_body_limit = kDefaultImageBodyLimit;
+  // Encoded render answers kept for repeated requests (server/http/render_cache.h); 0: none.
+  std::size_t render_cache_bytes = kDefaultRenderCacheBytes;
 };
 
 // kJsonOrImage: JSON or a photo (image/*, read into memory), by Content-Type (POST .../seeds: a
@@ -162,6 +166,7 @@ class Service {
   Logger& log_;
   std::atomic<bool> draining_{false};
   PhotoImportJobs* imports_ = nullptr;
+  RenderCache render_cache_;
 };
 
 // Maps what the engine and the store throw to API errors, in one place: ApiError as it is,

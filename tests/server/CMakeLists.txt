@@ -9,7 +9,7 @@ target_compile_definitions(sv_server_testing PRIVATE SV_SOURCE_DIR="${PROJECT_SO
 
 sv_add_test(server_http_test
   SOURCES tar_reader_test.cc scene_store_test.cc service_test.cc openapi_test.cc
-          jobs_test.cc
+          jobs_test.cc render_cache_test.cc
   DEPS sv_http sv_server_testing)
 
 sv_add_test(server_process_test

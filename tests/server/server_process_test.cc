@@ -750,6 +750,34 @@ TEST(ServerProcess, DemoSceneOnFirstStartAndDefaultDataDirectory) {
     EXPECT_LE(counts["drawn"], counts["total"]);
     EXPECT_EQ(r.Header("x-sparseview-sources"), "0, 2");
   }
+
+  // The answer's ETag sent back in If-None-Match: 304 with no body and no Content-Length, on a
+  // kept-alive connection that still frames the next answer (the cached bytes) right.
+  doc["format"] = "jpeg";
+  const HttpResult tagged = server.Post("/v1/scenes/demo/render", doc.dump());
+  ASSERT_EQ(tagged.status, 200);
+  const std::string etag = tagged.Header("etag");
+  ASSERT_FALSE(etag.empty());
+  EXPECT_EQ(tagged.Header("cache-control"), "no-cache");
+  const std::string body = doc.dump();
+  const auto request = [&](const std::string& extra) {
+    return "POST /v1/scenes/demo/render HTTP/1.1\r\nHost: localhost\r\n"
+           "Content-Type: application/json\r\n" +
+           extra + "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
+  };
+  RawConnection c(server.port());
+  ASSERT_TRUE(c.Send(request("If-None-Match: " + etag + "\r\n")));
+  const HttpResult nm = c.ReadResponse(10.0);
+  EXPECT_EQ(nm.status, 304) << nm.error;
+  EXPECT_EQ(nm.Header("content-length"), "");
+  EXPECT_EQ(nm.Header("etag"), etag);
+  EXPECT_TRUE(nm.body.empty());
+  ExpectDocumented("POST", "/v1/scenes/demo/render", nm);
+  ASSERT_TRUE(c.Send(request("")));
+  const HttpResult again = c.ReadResponse(10.0);
+  EXPECT_EQ(again.status, 200) << again.error;
+  EXPECT_EQ(again.body, tagged.body);
+  EXPECT_EQ(again.Header("server-timing").rfind("cache;dur=", 0), 0u);
 }
 
 }  // namespace

@@ -319,6 +319,11 @@ TEST(Service, RenderOptionsAreValidated) {
   ExpectError(with("overlay", 3), 400, "invalid_field", "overlay");
   ExpectError(with("background", "#12345"), 400, "invalid_field", "background");
   ExpectError(with("background", json::array({0, 0, 256})), 400, "invalid_field", "background");
+  ExpectError(with("interactive", 1), 400, "invalid_field", "interactive");
+  ExpectError(with("interactive", "yes"), 400, "invalid_field", "interactive");
+  EXPECT_TRUE(ParseRenderOptions({{"interactive", true}}).interactive);
+  EXPECT_FALSE(ParseRenderOptions(json::object()).interactive);
+  EXPECT_EQ(ParseRenderOptions(json::object()).quality, 0);  // The mode's default.
   const RenderOptions o = ParseRenderOptions({{"format", "jpeg"},
                                               {"quality", 75},
                                               {"overlay", "triangles,gaps"},
@@ -328,6 +333,89 @@ TEST(Service, RenderOptionsAreValidated) {
   EXPECT_EQ(o.overlay, (std::vector<std::string>{"triangles", "gaps"}));
   EXPECT_EQ(o.background, (std::array<int, 3>{255, 128, 0}));
   EXPECT_EQ(ParseRenderOptions(json::object()).format, "png");
+}
+
+// Render answers carry a strong ETag (scene version, normalized request, renderer) and
+// Cache-Control; the tag in If-None-Match gets 304 without a render, a repeat without it the
+// cached bytes; a replaced scene, another request or the interactive mode get other tags.
+TEST(Service, RenderAnswersHaveETagsA304AndACache) {
+  ServiceFixture f;
+  if (!f.engine.RenderAvailable()) GTEST_SKIP() << "no GL context";
+  TempDir demo;
+  ASSERT_TRUE(Engine::WriteDemoScene(demo.path()));
+  const std::string tar = ::sv::testing::TarOfDirectory(demo.path());
+  const auto put = [&] {
+    return f.Call("PUT", "/v1/scenes/s", tar, {{"content-type", "application/x-tar"}}).status;
+  };
+  ASSERT_EQ(put(), 201);
+  const Response seeds = f.Call("GET", "/v1/scenes/s/views/0/seeds");
+  ASSERT_EQ(seeds.status, 200) << seeds.body;
+  json body = json::parse(seeds.body);
+  body["format"] = "jpeg";
+  const std::string url = "/v1/scenes/s/render";
+  const Response first = f.Call("POST", url, body.dump());
+  ASSERT_EQ(first.status, 200) << first.body;
+  const std::string etag = HeaderOf(first, "ETag");
+  ASSERT_EQ(etag.size(), 34u) << etag;
+  EXPECT_EQ(etag.front(), '"');
+  EXPECT_EQ(etag.back(), '"');
+  EXPECT_EQ(HeaderOf(first, "Cache-Control"), "no-cache");
+  EXPECT_EQ(HeaderOf(first, "Server-Timing").find("cache;"), std::string::npos);
+
+  // The same request, keys in another order and the ignored "report" added: same tag, served
+  // from the cache with the same bytes and headers.
+  json same = json::object();
+  same["report"] = {{"anything", 1}};
+  for (auto it = body.begin(); it != body.end(); ++it)
+    same[it.key()] = it.value();
+  const Response again = f.Call("POST", url, same.dump());
+  ASSERT_EQ(again.status, 200);
+  EXPECT_EQ(HeaderOf(again, "ETag"), etag);
+  EXPECT_EQ(again.body, first.body);
+  EXPECT_EQ(again.content_type, "image/jpeg");
+  EXPECT_EQ(HeaderOf(again, "X-Sparseview-Triangles"), HeaderOf(first, "X-Sparseview-Triangles"));
+  EXPECT_EQ(HeaderOf(again, "Server-Timing").rfind("cache;dur=", 0), 0u)
+      << HeaderOf(again, "Server-Timing");
+
+  for (const std::string& inm : {etag, "W/" + etag, "\"0000\", " + etag, std::string("*")}) {
+    SCOPED_TRACE(inm);
+    const Response nm = f.Call("POST", url, body.dump(), {{"if-none-match", inm}});
+    EXPECT_EQ(nm.status, 304);
+    EXPECT_TRUE(nm.body.empty());
+    EXPECT_EQ(HeaderOf(nm, "ETag"), etag);
+    EXPECT_EQ(HeaderOf(nm, "Cache-Control"), "no-cache");
+  }
+  // Another tag: the cached answer (a second hit).
+  const Response stale = f.Call("POST", url, body.dump(), {{"if-none-match", "\"0000\""}});
+  EXPECT_EQ(stale.status, 200);
+
+  json interactive = body;
+  interactive["interactive"] = true;
+  const Response fast = f.Call("POST", url, interactive.dump());
+  ASSERT_EQ(fast.status, 200) << fast.body;
+  EXPECT_NE(HeaderOf(fast, "ETag"), etag);
+  EXPECT_NE(fast.body, first.body);  // No MSAA, another JPEG quality: other bytes.
+
+  // A bad request is refused before any tag: errors carry none.
+  json bad = body;
+  bad["quality"] = 0;
+  const Response refused = f.Call("POST", url, bad.dump(), {{"if-none-match", "*"}});
+  ExpectError(refused, 400, "invalid_field", "quality");
+  EXPECT_EQ(HeaderOf(refused, "ETag"), "");
+
+  // The scene replaced under the same name: a new version, so the old tag no longer matches.
+  ASSERT_EQ(put(), 200);
+  const Response replaced = f.Call("POST", url, body.dump(), {{"if-none-match", etag}});
+  ASSERT_EQ(replaced.status, 200) << replaced.body;
+  EXPECT_NE(HeaderOf(replaced, "ETag"), etag);
+
+  const std::string metrics = f.Call("GET", "/metrics").body;
+  EXPECT_NE(metrics.find("sparseview_render_cache_requests_total{result=\"hit\"} 2"),
+            std::string::npos)
+      << metrics;
+  EXPECT_NE(metrics.find("sparseview_render_cache_requests_total{result=\"not_modified\"} 4"),
+            std::string::npos);
+  EXPECT_NE(metrics.find("sparseview_render_cache_entries 3"), std::string::npos);
 }
 
 TEST(Service, AFullRenderQueueAnswers503AtOnce) {
