@@ -22,6 +22,7 @@
 #include "core/transfer/transfer.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "core/util/timing.h"
 #include "core/views/view_seeds.h"
 #include "server/http/render_cache.h"
 
@@ -184,14 +185,19 @@ std::unique_ptr<WorkerState> Engine::CreateWorkerState() const {
   return w;
 }
 
+// Scenes up to this many views get every source subset's meshes and the self-calibration at load;
+// larger ones on first use.
+constexpr int kEagerViews = 6;
+
 std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
   auto loaded = std::make_shared<LoadedScene>();
   auto state = std::make_shared<EngineSceneState>();
   state->pre = PrecomputeScene(scene);
+  auto t0 = SteadyClock::now();
   // Meshes for every set of two or more source views (up to 6 views: 57 sets), so that no
   // request pays a tessellation; beyond that they are built on first use and cached.
   const int n = int(scene.views.size());
-  if (n <= 6) {
+  if (n <= kEagerViews) {
     for (unsigned mask = 0; mask < (1u << n); ++mask) {
       if (std::popcount(mask) < 2 || std::popcount(mask) == n) continue;
       std::vector<int> views;
@@ -201,10 +207,28 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
         state->pre.meshes->Get(scene, state->pre.geometry, v, views);
     }
   }
+  const double subset_ms = MsSince(t0);
+  t0 = SteadyClock::now();
   if (impl_->group) state->textures = render::SceneTextures::Upload(impl_->group, scene);
+  const double textures_ms = MsSince(t0);
+  t0 = SteadyClock::now();
   state->calibrations = std::make_shared<views::CalibrationCache>();
-  loaded->engine_summary["self_calibration"] =
-      views::SelfCalibrationToJson(*state->calibrations->Get(scene, state->pre.geometry, {}));
+  // The self-calibration (a metric bundle adjustment over every view) is what only camera, orbit
+  // and rectified views need, and the largest part of a large scene's load (measured at PUT: 0.4
+  // of 0.9 s at 10 views, 1.1 of 2.8 s at 20, 12 of 21 s at 50): beyond kEagerViews views the
+  // first such request computes it (cached), and the summary says so.
+  if (n <= kEagerViews) {
+    loaded->engine_summary["self_calibration"] =
+        views::SelfCalibrationToJson(*state->calibrations->Get(scene, state->pre.geometry, {}));
+  } else {
+    loaded->engine_summary["self_calibration"] = {
+        {"ok", nullptr},
+        {"deferred", true},
+        {"detail", "computed on the first camera, orbit or rectified view request (a scene of " +
+                       std::to_string(n) + " views; up to " + std::to_string(kEagerViews) +
+                       " it is computed at load)"}};
+  }
+  const double calibration_ms = MsSince(t0);
 
   loaded->memory.cpu_bytes = CpuBytes(scene) + PrecomputationBytes(state->pre);
   loaded->memory.gpu_bytes = state->textures ? state->textures->gl_bytes() : 0;
@@ -221,6 +245,7 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
                      {"sigma_px", p.sigma_px},
                      {"degenerate", p.degenerate}});
   }
+  t0 = SteadyClock::now();
   nlohmann::json triangles = nlohmann::json::array();
   std::vector<int> all(scene.views.size());
   for (size_t v = 0; v < all.size(); ++v)
@@ -236,8 +261,10 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
   loaded->engine_summary["pairs"] = std::move(pairs);
   loaded->engine_summary["triangles"] = std::move(triangles);
   loaded->engine_summary["render"] = state->textures != nullptr;
-  loaded->engine_summary["precompute_ms"] = {{"geometry", state->pre.geometry_ms},
-                                             {"meshes", state->pre.mesh_ms}};
+  loaded->engine_summary["precompute_ms"] = {
+      {"geometry", state->pre.geometry_ms}, {"meshes", state->pre.mesh_ms},
+      {"subset_meshes", subset_ms},         {"textures", textures_ms},
+      {"self_calibration", calibration_ms}, {"all_view_meshes", MsSince(t0)}};
   loaded->scene = std::move(scene);
   loaded->engine = std::move(state);
   return loaded;

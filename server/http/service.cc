@@ -329,6 +329,8 @@ json SummarizeScene(const SceneStore& store, const SceneSnapshot& v) {
       {"engine",
        {{"transfer", Engine::TransferBuilt()},
         {"render", info.engine_summary.value("render", false)}}}};
+  if (auto it = info.engine_summary.find("precompute_ms"); it != info.engine_summary.end())
+    doc["engine"]["precompute_ms"] = *it;
   if (auto it = info.engine_summary.find("self_calibration"); it != info.engine_summary.end())
     doc["self_calibration"] = *it;
   return doc;

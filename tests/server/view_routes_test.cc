@@ -125,6 +125,37 @@ TEST(ViewRoutes, SummaryCarriesTheSelfCalibration) {
   }
 }
 
+// Beyond 6 views the self-calibration is left to the first request that needs it: the summary
+// says so, and a camera view still gets seeds (computed then).
+TEST(ViewRoutes, ALargerSceneCalibratesOnFirstUse) {
+  Fixture f;
+  TempDir seven;
+  synth::SynthOptions o;
+  o.preset = synth::Preset::kHouse;
+  o.path.num_views = 7;
+  synth::WriteSynthScene(synth::Synthesize(o), seven.path());
+  ASSERT_EQ(f.Call("PUT", "/v1/scenes/seven", ::sv::testing::TarOfDirectory(seven.path()),
+                   {{"content-type", "application/x-tar"}})
+                .status,
+            201);
+  const json summary = json::parse(f.Call("GET", "/v1/scenes/seven").body);
+  EXPECT_TRUE(summary["self_calibration"]["deferred"].get<bool>()) << summary.dump();
+  EXPECT_TRUE(summary["self_calibration"]["ok"].is_null());
+  EXPECT_TRUE(summary["engine"]["precompute_ms"].contains("self_calibration"));
+  const json body = {{"width", 384},
+                     {"height", 288},
+                     {"view",
+                      {{"camera",
+                        {{"relative_to", 0},
+                         {"rotation", {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}},
+                         {"translation", {0.5, 0, 0}},
+                         {"unit_view", 1}}}}}};
+  const Response r =
+      f.Call("POST", "/v1/scenes/seven/seeds", body.dump(), {{"content-type", "application/json"}});
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_GE(json::parse(r.body)["seeds"].size(), 20u);
+}
+
 TEST(ViewRoutes, SeedsAnswerRendersAsItIs) {
   Fixture f;
   const Response s = f.Post("seeds", kRectified);
