@@ -10,6 +10,7 @@
 
 #include "core/geometry/homography.h"
 #include "core/geometry/projective.h"
+#include "core/util/parallel.h"
 
 namespace sv {
 namespace {
@@ -263,14 +264,22 @@ SceneGeometry ComputeSceneGeometry(const Scene& scene, const SceneGeometryOption
     }
     g.views[v].T = NormalizingTransform(pts);
   }
+  // Pairs are independent (each fit is deterministic): computed on a few threads, kept in the
+  // serial order (a < b), with their warnings in that order.
+  std::vector<PairGeometry> pairs;
   for (int a = 0; a < static_cast<int>(scene.views.size()); ++a) {
     for (int b = a + 1; b < static_cast<int>(scene.views.size()); ++b) {
-      PairGeometry pg;
-      pg.view_a = a;
-      pg.view_b = b;
-      ComputePair(scene, g.views, options, &pg, &g.warnings);
-      if (!pg.points.empty()) g.pairs.push_back(std::move(pg));
+      pairs.emplace_back();
+      pairs.back().view_a = a;
+      pairs.back().view_b = b;
     }
+  }
+  std::vector<std::vector<std::string>> warnings(pairs.size());
+  ParallelFor(static_cast<int>(pairs.size()),
+              [&](int k) { ComputePair(scene, g.views, options, &pairs[k], &warnings[k]); });
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    g.warnings.insert(g.warnings.end(), warnings[k].begin(), warnings[k].end());
+    if (!pairs[k].points.empty()) g.pairs.push_back(std::move(pairs[k]));
   }
   g.compute_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

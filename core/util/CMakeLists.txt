@@ -1,3 +1,3 @@
 sv_add_library(sv_util
-  SOURCES error.cc fs.cc
+  SOURCES error.cc fs.cc parallel.cc
   DEPS Threads::Threads)

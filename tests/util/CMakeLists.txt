@@ -1,0 +1,1 @@
+sv_add_test(util_test SOURCES parallel_test.cc DEPS sv_util)
