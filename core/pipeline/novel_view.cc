@@ -326,8 +326,9 @@ ScenePrecomputation PrecomputeScene(const Scene& scene, const PrecomputeOptions&
   std::vector<int> all(scene.views.size());
   for (size_t v = 0; v < all.size(); ++v)
     all[v] = int(v);
-  for (int v : all)
-    pre.meshes->Get(scene, pre.geometry, v, all);
+  if (options.all_view_meshes)
+    for (int v : all)
+      pre.meshes->Get(scene, pre.geometry, v, all);
   pre.geometry_ms = MsBetween(t0, t1);
   pre.mesh_ms = MsBetween(t1, SteadyClock::now());
   // A scene whose tracks are complete (scene field "tracks": "complete", as `synth` writes:

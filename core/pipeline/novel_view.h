@@ -53,6 +53,10 @@ struct PrecomputeOptions {
   // placed by a neighbouring plane; photo_consistency.h). Off: measured worse (more holes and
   // points placed on wrong planes) on the synthetic occlusion scenes.
   bool keep_all_points = false;
+  // Build every view's mesh with all views as sources at load. Off: only the meshes of the sets
+  // of source views that requests use, on first use (a large scene's requests use 2-3 views; at 50
+  // views the all-view meshes were 2.5 s of a 21 s load).
+  bool all_view_meshes = true;
 };
 
 // One source view's mesh for one set of used source views: what is triangulated is the view's

@@ -192,11 +192,14 @@ constexpr int kEagerViews = 6;
 std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
   auto loaded = std::make_shared<LoadedScene>();
   auto state = std::make_shared<EngineSceneState>();
-  state->pre = PrecomputeScene(scene);
-  auto t0 = SteadyClock::now();
-  // Meshes for every set of two or more source views (up to 6 views: 57 sets), so that no
-  // request pays a tessellation; beyond that they are built on first use and cached.
+  // Meshes for every set of two or more source views (up to 6 views: 57 sets) and every view's
+  // mesh with all views, so that no request pays a tessellation; beyond that they are built for
+  // the sets requests use, on first use, and cached.
   const int n = int(scene.views.size());
+  PrecomputeOptions precompute;
+  precompute.all_view_meshes = n <= kEagerViews;
+  state->pre = PrecomputeScene(scene, precompute);
+  auto t0 = SteadyClock::now();
   if (n <= kEagerViews) {
     for (unsigned mask = 0; mask < (1u << n); ++mask) {
       if (std::popcount(mask) < 2 || std::popcount(mask) == n) continue;
@@ -246,11 +249,11 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
                      {"degenerate", p.degenerate}});
   }
   t0 = SteadyClock::now();
-  nlohmann::json triangles = nlohmann::json::array();
+  nlohmann::json triangles = precompute.all_view_meshes ? nlohmann::json::array() : nullptr;
   std::vector<int> all(scene.views.size());
   for (size_t v = 0; v < all.size(); ++v)
     all[v] = int(v);
-  for (int v : all) {
+  for (int v = 0; precompute.all_view_meshes && v < n; ++v) {
     const auto& t = state->pre.meshes->Get(scene, state->pre.geometry, v, all)->tess;
     triangles.push_back({{"view", t.view},
                          {"triangles", t.counts.triangles},
