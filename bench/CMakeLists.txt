@@ -26,3 +26,13 @@ target_compile_definitions(sv_pipeline_bench PRIVATE SV_DEFAULT_DATA_DIR="${SPAR
 add_executable(sv_unseen_surface unseen_surface.cc)
 target_link_libraries(sv_unseen_surface PRIVATE sv_synth opencv_imgproc opencv_imgcodecs
                       CLI11::CLI11 sv_warnings)
+
+# Speed against error (issue 17): every transfer method, render setting and peer on one
+# leave-one-out request per scene, timed and scored; bench/speed_vs_error.sh runs it and draws the
+# Pareto plot, with the numerical-stability table of sv_transfer_stability.
+add_executable(sv_speed_vs_error speed_vs_error.cc)
+target_link_libraries(sv_speed_vs_error PRIVATE sv_eval sv_pipeline sv_transfer_eval opencv_calib3d
+                      opencv_imgproc CLI11::CLI11 sv_warnings)
+add_executable(sv_transfer_stability transfer_stability.cc)
+target_link_libraries(sv_transfer_stability PRIVATE sv_transfer sv_transfer_eval sv_synth
+                      CLI11::CLI11 sv_warnings)

@@ -35,6 +35,8 @@ runtime_packages+=(libavcodec59 libavformat59 libavutil57 libswscale6)
 # The offline deployment checks and the load-balancer test (tests/deploy): yamllint, nginx (-t,
 # and in front of three replicas), docker-compose v1 (config -q), promtool (in prometheus).
 test_packages+=(yamllint nginx-light docker-compose prometheus)
+# The speed-against-error report's plot (bench/speed_vs_error.sh, issue 17; its ctest).
+test_packages+=(python3-matplotlib)
 
 if [ "${1:-}" = "--runtime" ]; then
   packages=("${runtime_packages[@]}")

@@ -24,3 +24,6 @@ add_subdirectory(colmap)  # Issue 15: COLMAP models.
 
 # Deployment files and scale-out (deploy/; not a core module).
 add_subdirectory(deploy)
+
+# Benchmark commands run end to end (bench/; issue 17's speed-against-error report).
+add_subdirectory(bench)

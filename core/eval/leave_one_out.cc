@@ -174,6 +174,10 @@ LeaveOneOutReport EvaluateLeaveOneOut(const Scene& scene, const ScenePrecomputat
   return report;
 }
 
+cv::Mat LeaveOneOutHull(const Scene& scene, int view, const std::vector<int>& sources) {
+  return SharedHull(scene, view, sources);
+}
+
 nlohmann::json ReportToJson(const LeaveOneOutReport& r) {
   nlohmann::json views = nlohmann::json::array();
   for (const ViewEvaluation& v : r.views) {

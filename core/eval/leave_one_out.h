@@ -83,6 +83,10 @@ nlohmann::json LeaveOneOutSeeds(const Scene& scene, int view, const std::vector<
 // The sources of `view` under `options`, or empty when it has none (an end view with kAdjacent).
 std::vector<int> LeaveOneOutSources(int num_views, int view, const LeaveOneOutOptions& options);
 
+// CV_8U mask of the region view `view` is scored over when rendered from `sources`: the hull of
+// the points it shares with them (what EvaluateLeaveOneOut scores; benchmarks score the same).
+cv::Mat LeaveOneOutHull(const Scene& scene, int view, const std::vector<int>& sources);
+
 using ProgressFn = std::function<void(const ViewEvaluation& done, int index, int count)>;
 
 // Renders and scores every chosen view. A refused request (GeometryError: too few seeds, a
