@@ -21,8 +21,10 @@
 //    source's plan triangles onto its transferred corners, in the plan's painter's order) and
 //    "global homography" (one homography per source fitted to all seeds, the best-fitting
 //    source warped with cv::warpPerspective).
-// Renders are scored at the smaller of the output and the photograph's size (the larger image
-// resampled with INTER_AREA), so a 1920x1080 request is compared at the photograph's resolution.
+// Every render of a scene is scored at one size, the smallest of the photograph's and the output
+// sizes (768x576 for the 768x576 synthetic views and the 1024x768 Merton photographs), each
+// image resampled to it with INTER_AREA: the rows of a scene are comparable, and a 1920x1080
+// request is scored on what it draws, not on detail the photograph does not have.
 //
 //   build/bin/sv_speed_vs_error --scene LABEL=SCENE_DIR [--truth LABEL=PATH] [--view LABEL=K]
 //       [--runs 15] [--quick] [--gl auto] --out rows.json
@@ -141,6 +143,7 @@ struct Case {
   std::vector<PointId> held_out;                // Shared with the sources, not seeds.
   std::map<PointId, Eigen::Vector2d> truth_px;  // Their true position in the view.
   cv::Mat hull;                                 // The scored region (native size).
+  cv::Mat score_truth, score_hull;              // Photograph and hull at the score size.
   std::vector<cv::Mat> bgra;                    // Source images as BGRA (the peers' textures).
   int shared = 0;
 };
@@ -211,19 +214,14 @@ std::vector<SourceHomography> FitHomographies(const Case& c) {
   return out;
 }
 
-// Renders scored at the smaller of the two sizes (see the header).
+// Every render of a case is scored at the case's score size (see the header): the photograph
+// and the hull resampled to it once (MakeCase), the render here. Uncovered pixels are
+// (0, 0, 0, 0), so an area average of the render is premultiplied: divided by its alpha.
 eval::ImageScore ScoreRender(const Case& c, const cv::Mat& render_bgra) {
-  const cv::Mat& truth = c.scene.views[size_t(c.view)].pixels;
-  if (render_bgra.size() == truth.size()) return eval::ScoreImage(render_bgra, truth, c.hull);
-  if (render_bgra.total() < truth.total()) {
-    cv::Mat t, h;
-    cv::resize(truth, t, render_bgra.size(), 0, 0, cv::INTER_AREA);
-    cv::resize(c.hull, h, render_bgra.size(), 0, 0, cv::INTER_NEAREST);
-    return eval::ScoreImage(render_bgra, t, h);
-  }
-  // Uncovered pixels are (0, 0, 0, 0), so the area average is premultiplied: divide by alpha.
+  if (render_bgra.size() == c.score_truth.size())
+    return eval::ScoreImage(render_bgra, c.score_truth, c.score_hull);
   cv::Mat small;
-  cv::resize(render_bgra, small, truth.size(), 0, 0, cv::INTER_AREA);
+  cv::resize(render_bgra, small, c.score_truth.size(), 0, 0, cv::INTER_AREA);
   for (int y = 0; y < small.rows; ++y)
     for (auto *p = small.ptr<cv::Vec4b>(y), *e = p + small.cols; p != e; ++p) {
       const int a = (*p)[3];
@@ -232,7 +230,7 @@ eval::ImageScore ScoreRender(const Case& c, const cv::Mat& render_bgra) {
         (*p)[k] = cv::saturate_cast<uchar>((*p)[k] * 255.0 / a);
       (*p)[3] = a >= 128 ? 255 : 0;
     }
-  return eval::ScoreImage(small, truth, c.hull);
+  return eval::ScoreImage(small, c.score_truth, c.score_hull);
 }
 
 // A render setting of the request chain.
@@ -534,7 +532,8 @@ struct Runner {
 };
 
 Case MakeCase(const std::string& label, const std::filesystem::path& dir,
-              const std::optional<std::filesystem::path>& truth_path, int view) {
+              const std::optional<std::filesystem::path>& truth_path, int view,
+              const std::vector<std::pair<int, int>>& output_sizes) {
   Case c;
   c.label = label;
   c.scene = LoadScene(dir);
@@ -571,6 +570,17 @@ Case MakeCase(const std::string& label, const std::filesystem::path& dir,
     c.truth_px[p.id] = x;
   }
   c.hull = eval::LeaveOneOutHull(c.scene, view, c.sources);
+  cv::Size score(c.scene.views[size_t(view)].width, c.scene.views[size_t(view)].height);
+  for (const auto& [w, h] : output_sizes)
+    if (double(w) * h < score.area()) score = cv::Size(w, h);
+  const cv::Mat& truth = c.scene.views[size_t(view)].pixels;
+  if (score == truth.size()) {
+    c.score_truth = truth;
+    c.score_hull = c.hull;
+  } else {
+    cv::resize(truth, c.score_truth, score, 0, 0, cv::INTER_AREA);
+    cv::resize(c.hull, c.score_hull, score, 0, 0, cv::INTER_NEAREST);
+  }
   // Sources best-fitting first (the peers' single source, and the order 1..N are drawn in).
   const std::vector<SourceHomography> hs = FitHomographies(c);
   std::vector<std::pair<double, int>> order;
@@ -638,6 +648,9 @@ int main(int argc, char** argv) {
     run.renderer = &renderer;
     run.runs = runs;
     json scenes = json::array();
+    const std::vector<std::pair<int, int>> sizes =
+        quick ? std::vector<std::pair<int, int>>{{768, 576}}
+              : std::vector<std::pair<int, int>>{{768, 576}, {1920, 1080}};
     for (const std::string& arg : scene_args) {
       const auto [label, dir] = SplitLabel(arg, "--scene");
       std::optional<std::filesystem::path> truth;
@@ -648,7 +661,7 @@ int main(int argc, char** argv) {
       int view = -1;
       if (auto it = views.find(label); it != views.end()) view = std::stoi(it->second);
       const auto t0 = SteadyClock::now();
-      const Case c = MakeCase(label, dir, truth, view);
+      const Case c = MakeCase(label, dir, truth, view, sizes);
       const ScenePrecomputation pre = PrecomputeScene(c.scene);
       const auto textures = render::SceneTextures::Upload(group, c.scene);
       std::fprintf(stderr,
@@ -664,7 +677,8 @@ int main(int argc, char** argv) {
                         {"held_out_points", c.held_out.size()},
                         {"truth", c.truth.kind},
                         {"width", c.doc.width},
-                        {"height", c.doc.height}});
+                        {"height", c.doc.height},
+                        {"score_size", Size(c.score_truth.cols, c.score_truth.rows)}});
       const int nsrc = int(c.sources.size());
       std::vector<Setting> settings;
       const Setting base{"render all-seeds"};
@@ -699,9 +713,7 @@ int main(int argc, char** argv) {
                        ConfigName(s, nsrc).c_str(), e.what());
         }
       }
-      for (const auto& [w, h] : quick
-                                    ? std::vector<std::pair<int, int>>{{768, 576}}
-                                    : std::vector<std::pair<int, int>>{{768, 576}, {1920, 1080}}) {
+      for (const auto& [w, h] : sizes) {
         Setting s = base;
         s.width = w, s.height = h;
         run.PiecewiseAffine(c, pre, s, c.sources.front());

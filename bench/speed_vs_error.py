@@ -80,6 +80,35 @@ def legend_key(row):
     return row["method"] + ": " + config
 
 
+def recommend_across(report):
+    """Over the scenes, among the render settings every scene has: for still frames the best mean
+    PSNR (of those within STILL_DB of it, the best mean SSIM); for interactive use the fastest
+    (mean ms) that is within INTERACTIVE_DB of each scene's best render on every scene."""
+    by_name = {sc["scene"]: sc for sc in report["scenes"]}
+    groups, best = {}, {}
+    for r in report["rows"]:
+        if r["method"].startswith("render ") and "psnr_db" in r:
+            groups.setdefault(summary_key(r, by_name[r["scene"]]), []).append(r)
+            best[r["scene"]] = max(best.get(r["scene"], -1e9), r["psnr_db"])
+    n = len(report["scenes"])
+    means = []
+    for k, rs in groups.items():
+        if len(rs) != n:
+            continue
+        method = rs[0]["method"]
+        means.append({"method": method, "config": k[len(method) + 2:],
+                      "ms_p50": sum(r["ms_p50"] for r in rs) / n,
+                      "psnr_db": sum(r["psnr_db"] for r in rs) / n,
+                      "ssim": sum(r.get("ssim", 0) for r in rs) / n,
+                      "worst_loss_db": max(best[r["scene"]] - r["psnr_db"] for r in rs)})
+    if not means:
+        return {}
+    top = max(m["psnr_db"] for m in means)
+    still = max((m for m in means if m["psnr_db"] >= top - STILL_DB), key=lambda m: m["ssim"])
+    fast = [m for m in means if m["worst_loss_db"] <= INTERACTIVE_DB] or [still]
+    return {"still": still, "interactive": min(fast, key=lambda m: m["ms_p50"])}
+
+
 def summary_key(row, scene):
     """legend_key with the scene's own number of sources said as "all sources"."""
     n = len(scene["sources"])
@@ -151,6 +180,7 @@ def build(args):
         for r, flag in zip(mine, pareto(mine, "error_px_median", False)):
             r["pareto_error"] = flag
         sc["recommended"] = recommend(mine)
+    report["recommended"] = recommend_across(report)
     os.makedirs(args.out, exist_ok=True)
     write_atomic(os.path.join(args.out, NAMES[0]), json.dumps(report, indent=1) + "\n")
     write_atomic(os.path.join(args.out, NAMES[1]), markdown(report))
@@ -169,32 +199,44 @@ def markdown(report):
     gl = report["machine"]["gl"]
     out = []
     out.append("# Speed against error\n")
-    out.append(
-        "`bash bench/speed_vs_error.sh`%s: %s (%s), %d hardware threads, %d timed requests per "
-        "row after one warm-up%s. ms = wall time per request in one process (seeds document to "
-        "pixels read back, no encoding), p50 / p90; CPU ms = the process's CPU time per request "
-        "(all threads, llvmpipe's included), which load from other processes inflates less. PSNR, coverage: `sparseview eval`'s "
-        "leave-one-out measure (view rendered from the others, seeded by half of the points it "
-        "shares with them, scored over their hull, nothing masked), at the smaller of the output "
-        "and photograph sizes. Point error: the held-out shared points against their exact "
-        "projection (synthetic) or their measured position (Merton). %s = no MSAA until issue "
-        "16's interactive mode. Recommended: of sparseview's render rows, for still frames the best "
-        "PSNR (of those within %.1f dB of it the best SSIM), for interactive use the fastest within %.1f dB "
-        "of that best. **P** = on the Pareto front (no row both faster and better; the "
-        "oracle, which needs the true cameras, is a bound and left out of it).\n"
-        % (" --quick" if report["quick"] else "", gl["renderer"], gl["platform"],
-           report["machine"]["hardware_threads"], report["runs"],
-           (", %.0f s in all" % report["elapsed_s"] if report["elapsed_s"] else "") +
-           (", load average %s" % report["load_average"] if report.get("load_average") else ""),
-           report["interactive"], STILL_DB, INTERACTIVE_DB))
+    out.append(" ".join([
+        "`bash bench/speed_vs_error.sh`%s: %s (%s), %d hardware threads, %d timed requests per row"
+        " after one warm-up%s." % (
+            " --quick" if report["quick"] else "", gl["renderer"], gl["platform"],
+            report["machine"]["hardware_threads"], report["runs"],
+            (", %.0f s in all" % report["elapsed_s"] if report["elapsed_s"] else "") +
+            (", load average %s" % report["load_average"] if report.get("load_average") else "")),
+        "ms = wall time per request in one process (seeds document to pixels read back, no",
+        "encoding), p50 / p90; CPU ms = the process's CPU time per request (all threads,",
+        "llvmpipe's included), which load from other processes inflates less.",
+        "PSNR, coverage: `sparseview eval`'s leave-one-out measure (view rendered from the others,",
+        "seeded by half of the points it shares with them, scored over their hull, nothing",
+        "masked), every row of a scene at one size: the smallest of the photograph's and the",
+        "outputs' (images resampled to it).",
+        "Point error: the held-out shared points against their exact projection (synthetic) or",
+        "their measured position (Merton).",
+        "%s = no MSAA until issue 16's interactive mode." % report["interactive"],
+        "Recommended: of sparseview's render rows, for still frames the best PSNR (of those within",
+        "%.1f dB of it the best SSIM), for interactive use the fastest within %.1f dB of that best"
+        % (STILL_DB, INTERACTIVE_DB),
+        "(across the scenes: mean PSNR, and within that of the best render on every scene).",
+        "**P** = on the Pareto front (no row both faster and better; the oracle, which needs the",
+        "true cameras, is a bound and left out of it).\n"]))
     for s in report["skipped"]:
         out.append("- skipped: %s\n" % s)
     out.append("\n## Summary: ms per request (p50), PSNR, median point-transfer error\n")
+    for use, r in sorted(report.get("recommended", {}).items()):
+        out.append("- recommended for %s (means over the %d scenes): %s, %s (%.1f ms, %.2f dB, "
+                   "SSIM %.3f; at most %.2f dB below the best render of any scene)" %
+                   (use, len(report["scenes"]), r["method"], r["config"], r["ms_p50"],
+                    r["psnr_db"], r["ssim"], r["worst_loss_db"]))
+    out.append("")
     out.extend(summary(report))
     for sc in report["scenes"]:
-        out.append("\n## %s: view %d from %s, %d seeds, %d held-out points, %dx%d (%s truth)\n" %
+        out.append("\n## %s: view %d from %s, %d seeds, %d held-out points, %dx%d (%s truth), "
+                   "scored at %s\n" %
                    (sc["scene"], sc["view"], sc["sources"], sc["seeds"], sc["held_out_points"],
-                    sc["width"], sc["height"], sc["truth"]))
+                    sc["width"], sc["height"], sc["truth"], sc.get("score_size", "?")))
         for use, r in sorted(sc.get("recommended", {}).items()):
             out.append("- recommended for %s: %s, %s (%.1f ms, %.2f dB, SSIM %.3f)" %
                        (use, r["method"], r["config"], r["ms_p50"], r["psnr_db"], r["ssim"]))
@@ -253,14 +295,26 @@ def plot(report, path):
     from matplotlib.lines import Line2D
 
     scenes = report["scenes"]
-    keys = []
+    by_name = {sc["scene"]: sc for sc in scenes}
+    key = lambda r: summary_key(r, by_name[r["scene"]])
+    keys, methods, settings = [], [], []
     for r in report["rows"]:
-        k = legend_key(r)
+        k = key(r)
         if k not in keys:
             keys.append(k)
-    markers = "os^vD<>pPX*hd"
-    cmap = plt.get_cmap("tab20")
-    style = {k: (markers[i % len(markers)], cmap(i % 20)) for i, k in enumerate(keys)}
+        if r["method"] not in methods:
+            methods.append(r["method"])
+        setting = k[len(r["method"]) + 2:]
+        if setting not in settings:
+            settings.append(setting)
+    # Colour = method, marker = setting: one marker per method and setting.
+    markers = "os^vD<>pPX*hd8H"
+    colours = list(plt.get_cmap("tab10").colors) + ["black", "gold", "cyan", "navy", "lime"]
+    style = {}
+    for r in report["rows"]:
+        k = key(r)
+        style[k] = (markers[settings.index(k[len(r["method"]) + 2:]) % len(markers)],
+                    colours[methods.index(r["method"]) % len(colours)])
     fig, axes = plt.subplots(len(scenes), 2, figsize=(13, 3.6 * len(scenes) + 0.4 * len(keys) / 2),
                              squeeze=False)
     for row_axes, sc in zip(axes, scenes):
@@ -270,7 +324,7 @@ def plot(report, path):
                                        "point-transfer error px (median)")):
             pts = [r for r in rows if ykey in r]
             for r in pts:
-                m, c = style[legend_key(r)]
+                m, c = style[key(r)]
                 y = r[ykey]
                 if ykey == "error_px_median":
                     y = max(y, 1e-3)  # exact transfers on a log axis
@@ -286,8 +340,8 @@ def plot(report, path):
             if ykey == "error_px_median":
                 ax.set_yscale("log")
             ax.set_xlabel("ms per request (p50; bar to p90), log")
-            ax.set_ylabel(label)
-            ax.grid(True, which="both", alpha=0.3)
+            ax.set_ylabel(label if ykey == "psnr_db" else label + "; < 1e-3 drawn at 1e-3")
+            ax.grid(True, which="major", alpha=0.3)
             ax.set_title("%s: view %d from %s" % (sc["scene"], sc["view"], sc["sources"]),
                          fontsize=10)
     handles = [Line2D([], [], linestyle="", marker=style[k][0], color=style[k][1],

@@ -90,10 +90,11 @@ else
   if [ -d "$data/merton_college" ]; then
     log "Merton College I from $data/merton_college"
     "$bin/sparseview" import vgg "$data/merton_college" --out "$work/merton" >/dev/null
-    scene_args+=(--scene "Merton College I=$work/merton" --truth "Merton College I=$data/merton_college")
+    scene_args+=(--scene "Merton College I=$work/merton"
+                 --truth "Merton College I=$data/merton_college")
   else
-    msg="Merton College I: no merton_college under '$data' (set SPARSEVIEW_DATA); skipped"
-    log "$msg"
+    msg="Merton College I: no merton_college under '$data' (set SPARSEVIEW_DATA to its parent)"
+    log "$msg; skipped"
     skipped+=("$msg")
   fi
 fi
