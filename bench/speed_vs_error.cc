@@ -13,8 +13,7 @@
 //  * "render <method>": the whole request chain (PlanNovelView + RenderNovelView, no encoding)
 //    for the transfer methods all-seeds, paper, epipolar intersection and resection DLT, and the
 //    settings still / interactive, densified or not, 1..N sources drawn, 768x576 / 1920x1080.
-//    Interactive: until the `interactive` request mode of issue 16 is in the pipeline it stands
-//    for no MSAA (ApplyInteractive); the row's config says so.
+//    Interactive: the interactive request mode (UseInteractiveSettings: no MSAA, bilinear).
 //  * "transfer <method>" and "oracle (true cameras)": the transfer alone (sv::Transfer, or the
 //    oracle: triangulate with the true cameras, project with the true novel camera).
 //  * Peers on the same plan and image: "opencv piecewise-affine" (cv::warpAffine of each of one
@@ -244,12 +243,12 @@ struct Setting {
   int width = 768, height = 576;
 };
 
-// The interactive setting. Issue 16's `interactive` request mode replaces this body (one line)
-// when it lands; until then interactive means no MSAA.
+// The interactive setting: the interactive request mode of issue 16 (`"interactive": true`,
+// render/eval --interactive: no MSAA, bilinear lookups).
 void ApplyInteractive(bool interactive, NovelViewOutputOptions* out) {
-  if (interactive) out->render.msaa_samples = 1;
+  if (interactive) UseInteractiveSettings(out);
 }
-const char* kInteractiveName = "interactive (no MSAA)";
+const char* kInteractiveName = "interactive";
 
 std::string Size(int w, int h) {
   return std::to_string(w) + "x" + std::to_string(h);
@@ -544,12 +543,10 @@ Case MakeCase(const std::string& label, const std::filesystem::path& dir,
                      std::to_string(n - 1));
   c.view = view;
   if (truth_path) c.truth = LoadTruth(*truth_path, size_t(n));
-  eval::LeaveOneOutOptions loo;
+  const eval::LeaveOneOutOptions loo;  // `sparseview eval`'s defaults: all others, half seeded.
   c.sources = eval::LeaveOneOutSources(n, view, loo);
-  eval::LeaveOneOutOptions defaults;
-  c.seeds =
-      eval::LeaveOneOutSeeds(c.scene, view, c.sources, defaults.seed_fraction, defaults.min_seeds,
-                             defaults.seed + std::uint64_t(view), &c.shared);
+  c.seeds = eval::LeaveOneOutSeeds(c.scene, view, c.sources, loo.seed_fraction, loo.min_seeds,
+                                   loo.seed + std::uint64_t(view), &c.shared);
   c.doc = ParseSeedsDocument(c.seeds, label + " seeds");
   std::map<PointId, bool> is_seed;
   for (const Seed& s : c.doc.seeds)
@@ -659,7 +656,12 @@ int main(int argc, char** argv) {
       else if (std::filesystem::exists(std::filesystem::path(dir) / "groundtruth.json"))
         truth = std::filesystem::path(dir) / "groundtruth.json";
       int view = -1;
-      if (auto it = views.find(label); it != views.end()) view = std::stoi(it->second);
+      if (auto it = views.find(label); it != views.end()) {
+        const std::string& v = it->second;
+        if (v.empty() || v.size() > 6 || v.find_first_not_of("0123456789") != std::string::npos)
+          throw InputError("--view " + label + "=" + v + ": not a view index (0, 1, ...)");
+        view = std::stoi(v);
+      }
       const auto t0 = SteadyClock::now();
       const Case c = MakeCase(label, dir, truth, view, sizes);
       const ScenePrecomputation pre = PrecomputeScene(c.scene);
@@ -734,6 +736,9 @@ int main(int argc, char** argv) {
                       {"rows", run.rows}};
     WriteFileAtomic(out, doc.dump(1) + "\n");
     std::fprintf(stderr, "speed_vs_error: %zu rows -> %s\n", run.rows.size(), out.c_str());
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "sv_speed_vs_error: error: %s\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sv_speed_vs_error: error: %s\n", e.what());
     return 1;

@@ -215,7 +215,7 @@ def markdown(report):
         "outputs' (images resampled to it).",
         "Point error: the held-out shared points against their exact projection (synthetic) or",
         "their measured position (Merton).",
-        "%s = no MSAA until issue 16's interactive mode." % report["interactive"],
+        "%s = the interactive request mode (no MSAA, bilinear lookups)." % report["interactive"],
         "Recommended: of sparseview's render rows, for still frames the best PSNR (of those within",
         "%.1f dB of it the best SSIM), for interactive use the fastest within %.1f dB of that best"
         % (STILL_DB, INTERACTIVE_DB),
