@@ -2,6 +2,7 @@
 # Each subcommand lives in its own cmd_<name>.cc and is registered in cli.cc.
 file(GLOB SV_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 list(REMOVE_ITEM SV_SERVER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
+add_subdirectory(viewer)  # sv_viewer: the browser viewer page, embedded at build time.
 add_subdirectory(http)  # sv_http: the HTTP service behind `sparseview serve`.
 sv_add_library(sv_server
   SOURCES ${SV_SERVER_SOURCES}

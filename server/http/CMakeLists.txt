@@ -14,3 +14,5 @@ target_link_libraries(sv_http PUBLIC sv_photos)
 # SHA-256 of the render answers' entity tags (render_cache.cc).
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 target_link_libraries(sv_http PRIVATE OpenSSL::Crypto)
+# The browser viewer page GET / serves (server/viewer, embedded at build time).
+target_link_libraries(sv_http PRIVATE sv_viewer)

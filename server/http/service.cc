@@ -11,7 +11,7 @@
 #include "server/http/handler_support.h"
 #include "server/http/jobs.h"
 #include "server/http/log.h"
-#include "server/http/viewer_page.h"
+#include "server/viewer/viewer_page.h"
 
 namespace sv::server {
 namespace fs = std::filesystem;
@@ -481,7 +481,7 @@ Response Service::Dispatch(const Request& req, const RouteMatch& m,
   if (id == "viewer") {
     Response r;
     r.status = 200;
-    r.body = kViewerPage;
+    r.body = std::string(ViewerPage());
     r.content_type = "text/html; charset=utf-8";
     return r;
   }

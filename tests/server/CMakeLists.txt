@@ -18,12 +18,13 @@ sv_add_test(server_process_test
   TIMEOUT 120)
 add_dependencies(server_process_test sparseview)
 
-# The browser viewer in headless Chromium against the real server (deploy/install-deps.sh
-# installs chromium).
+# The browser viewer in headless Chromium against the real server, driven by playwright-core
+# (tests/js/viewer_test.mjs; deploy/install-deps.sh installs chromium and the npm packages); the
+# path's MP4 is decoded with FFmpeg (sv_movie).
 sv_add_test(server_viewer_browser_test
   SOURCES viewer_browser_test.cc
-  DEPS sv_server_testing
-  TIMEOUT 120)
+  DEPS sv_server_testing sv_movie
+  TIMEOUT 180)
 
 # The view-specification routes (POST seeds and movie, render with "view") on the demo scene.
 sv_add_test(server_views_test
