@@ -86,6 +86,7 @@ if $with_npm; then
   # npm ci only when a lock file changed since the last install (a stamp in node_modules/):
   # the repository root's (the OpenAPI validator and playwright-core, which drives Debian's
   # chromium and downloads no browser) and deploy/check's (kubernetes-models, typescript, yaml).
+  # The root's also holds axe-core, the accessibility check the viewer's browser test runs.
   root_dir=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
   for dir in "$root_dir" "$root_dir/deploy/check"; do
     lock_sum=$(sha256sum "$dir/package-lock.json" | cut -d' ' -f1)

@@ -10,10 +10,31 @@
 
 // ---- Interactive frames ------------------------------------------------------------------------
 // The one place an interactive request is made from a still one. Until the fast request mode of
-// the speed issue lands ("interactive": true), an interactive frame is the still at half the size
-// (the focal length scales with it); then this becomes:
+// the speed issue lands ("interactive": true), an interactive frame is the still at a smaller
+// size (the focal length scales with it): half, or less while frames come slower than
+// INTERACTIVE.targetMs (dynamic resolution, see adaptInteractive); then this becomes:
 //   const interactiveRequest = body => ({...body, interactive: true});
-const interactiveRequest = body => scaledRequest(body, 0.5, 80);
+const interactiveRequest = body => scaledRequest(body, INTERACTIVE.levels[INTERACTIVE.level], 80);
+const INTERACTIVE = {
+  levels: [0.5, 0.42, 0.35, 0.3, 0.25],  // fractions of the still's size, largest first
+  level: 0,
+  targetMs: 45,                           // 22 frames per second
+  emaMs: 0,                               // smoothed request time of interactive frames
+  since: 0,                               // frames since the level last changed
+};
+// Dynamic resolution: one level smaller when interactive requests take 15% longer than the
+// target, one larger when they take under 60% of it, at most every 3 frames (the smoothed time
+// follows the new size first).
+function adaptInteractive(ms) {
+  const a = INTERACTIVE;
+  a.emaMs = a.emaMs ? 0.7 * a.emaMs + 0.3 * ms : ms;
+  if (++a.since < 3) return;
+  if (a.emaMs > 1.15 * a.targetMs && a.level < a.levels.length - 1) a.level++;
+  else if (a.emaMs < 0.6 * a.targetMs && a.level > 0) a.level--;
+  else return;
+  a.since = 0;
+  a.emaMs = 0;
+}
 // After this long without input (wheel, keys) the still frame is requested.
 const SETTLE_MS = 250;
 
@@ -199,6 +220,7 @@ const loop = {
         job.headers = performance.now();
         const blob = await r.blob();
         job.body_ms = performance.now();
+        if (job.interactive && job.epoch === this.epoch) adaptInteractive(job.body_ms - job.t0);
         this.finished(job, blob, r, null);
       }
     } catch (e) {
@@ -316,7 +338,8 @@ function viewChanged(interactive, fromUser = true) {
   if (!view) return;
   if (fromUser) clearLinkError();
   if (!S.linkError) writeFragment(view, !interactive);
-  updateControls();
+  if (interactive) updateLive();
+  else updateControls();
   clearTimeout(settleTimer);
   const still = stillRequest(view);
   if (interactive) {
@@ -734,6 +757,19 @@ async function followJob(job, location) {
 }
 
 // ---- Controls ------------------------------------------------------------------------------------
+// What moves while the user drags (kept small: it runs once per animation frame).
+function updateLive() {
+  if (S.mode === 'between') {
+    $('between-t-out').textContent = Number(S.between.t).toFixed(2);
+  } else if (S.mode === 'blend') {
+    $('blend-wc').textContent = String(round(1 - S.blend.wa - S.blend.wb, 3));
+    const p = padPoint(S.blend.wa, S.blend.wb);
+    $('pad-dot').setAttribute('cx', p[0].toFixed(1));
+    $('pad-dot').setAttribute('cy', p[1].toFixed(1));
+  } else {
+    $('camera-pose').textContent = describe(cameraView());
+  }
+}
 function updateControls() {
   if (!S.scene) return;
   document.querySelectorAll('input[name=mode]').forEach(r => { r.checked = r.value === S.mode; });
@@ -1174,6 +1210,7 @@ window.sparseview = {
   get stats() { return loop.stats; },
   get lastShown() { return loop.lastShown; },
   get state() { return S; },
+  interactive: INTERACTIVE,
   interactiveRequest,
 };
 renderKeyframes();

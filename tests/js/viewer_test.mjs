@@ -3,7 +3,7 @@
 // demo scene, and prints what it measured as one JSON line; tests/server/viewer_browser_test.cc
 // starts the server, runs each scenario and checks the figures:
 //   node tests/js/viewer_test.mjs URL SCENARIO OUT_DIR
-// Scenarios: link, slider, drag, fps, path, badlinks, mobile, upload, axe, screenshot. The render
+// Scenarios: link, slider, blend, drag, fps, path, badlinks, mobile, upload, axe, screenshot. The render
 // requests in flight are counted here from the browser's own network events (not from the page's
 // counters), frames shown from the <img> element's src changes, images compared by SHA-256.
 import { chromium } from 'playwright-core';
@@ -124,12 +124,19 @@ const scenarios = {
                                            format: 'jpeg', quality: 90, background: [32, 32, 32]});
     const view0 = await renderHash(page, {view: {between: [0, 1], t: 0}, width: 768, height: 576,
                                           format: 'jpeg', quality: 90, background: [32, 32, 32]});
-    return {shown, hash, direct, view0, hashAfter: await page.evaluate(() => location.hash),
-            slider: await page.$eval('#between-t', e => e.value),
-            caption: await page.$eval('#caption', e => e.textContent),
-            timing: await page.$eval('#server-timing', e => e.textContent),
-            triangles: await page.$eval('#triangles', e => e.textContent),
-            error: await page.$eval('#error', e => (e.hidden ? '' : e.textContent)), net};
+    const first = {hashAfter: await page.evaluate(() => location.hash),
+                   slider: await page.$eval('#between-t', e => e.value),
+                   caption: await page.$eval('#caption', e => e.textContent),
+                   timing: await page.$eval('#server-timing', e => e.textContent),
+                   triangles: await page.$eval('#triangles', e => e.textContent),
+                   error: await page.$eval('#error', e => (e.hidden ? '' : e.textContent))};
+    // The rectified link: view morphing, another frame than the direct one.
+    await goto(page, '#scene=demo&between=0,1&t=0.5&method=rectified');
+    await page.reload();
+    const rectified = await waitStill(page, 'view.method === "rectified"');
+    const rectifiedHash = await frameHash(page);
+    const rectifiedMethod = await page.$eval('#between-method', e => e.value);
+    return {shown, hash, direct, view0, rectified: rectified.view, rectifiedHash, rectifiedMethod, ...first, net};
   },
   // 10 slider positions: 10 different stills; then a fast sweep: still one request at most.
   async slider() {
@@ -163,6 +170,33 @@ const scenarios = {
     return {positions, hashes, distinct: new Set(hashes).size, fragments, stepped,
             sweep: {inputs: 41, renders: net.renders - before, last}, historyBefore, historyAfter: await page.evaluate(() => history.length),
             maxInFlight: net.maxInFlight, pageStats: stats, net};
+  },
+  // The blend pad: dragging the dot to a corner gives that view all the weight; the middle of
+  // the opposite edge extrapolates (negative weight); the fragment follows.
+  async blend() {
+    const {page, net} = await open();
+    await goto(page, '#scene=demo&blend=0.2,0.3,0.5');
+    const linked = await waitStill(page, 'view.blend !== undefined');
+    const linkedHash = await frameHash(page);
+    await page.locator('#blend-pad').scrollIntoViewIfNeeded();
+    const pad = await page.$eval('#blend-pad', e => { const r = e.getBoundingClientRect(); return {x: r.x, y: r.y, w: r.width, h: r.height}; });
+    const at = (x, y) => [pad.x + x * pad.w / 200, pad.y + y * pad.h / 180];
+    await page.mouse.move(...at(100, 115));
+    await page.mouse.down();
+    await page.mouse.move(...at(100, 14), {steps: 8});
+    await page.mouse.up();
+    const corner = await waitStill(page, 'view.blend && view.blend[0] > 0.99');
+    const cornerFragment = await page.evaluate(() => location.hash);
+    await page.mouse.move(...at(100, 115));
+    await page.mouse.down();
+    await page.mouse.move(...at(100, 178), {steps: 8});
+    await page.mouse.up();
+    const beyond = await waitStill(page, 'view.blend && view.blend[0] < 0');
+    await page.fill('#blend-wa', '0.6');
+    const typed = await waitStill(page, 'view.blend && view.blend[0] === 0.6');
+    return {linked: linked.view, linkedHash, corner: corner.view, cornerHash: await frameHash(page), cornerFragment,
+            beyond: beyond.view, typed: typed.view, wc: await page.$eval('#blend-wc', e => e.textContent),
+            error: await page.$eval('#error', e => (e.hidden ? '' : e.textContent)), maxInFlight: net.maxInFlight};
   },
   // A drag in camera mode changes the view and the fragment.
   async drag() {
@@ -251,7 +285,11 @@ const scenarios = {
     const ms = interactive.map(f => f.ms).sort((a, b) => a - b);
     await waitStill(page);
     return {seconds: (t1 - t0) / 1000, moves: k, shown, fps: shown / ((t1 - t0) / 1000),
-            interactiveFrames: interactive.length, size: interactive.length ? `${interactive[0].width}x${interactive[0].height}` : '',
+            interactiveFrames: interactive.length,
+            sizes: [...new Set(interactive.map(f => `${f.width}x${f.height}`))],
+            largest: interactive.reduce((m, f) => Math.max(m, f.width), 0),
+            smallest: interactive.reduce((m, f) => Math.min(m, f.width), 1e9),
+            lastSize: interactive.length ? `${interactive.at(-1).width}x${interactive.at(-1).height}` : '',
             latencyMedianMs: ms.length ? ms[Math.floor(ms.length / 2)] : 0,
             serverMedianMs: median('server'), headersMedianMs: median('headers'), bodyMedianMs: median('body'),
             renders: net.renders - requests0, maxInFlight: net.maxInFlight,
@@ -290,7 +328,12 @@ const scenarios = {
     await page.setInputFiles('#path-load', pathFile);
     await page.waitForFunction(() => document.querySelectorAll('#keyframes li').length === 3);
     const loaded = await page.$$eval('#keyframes .kf-label', ls => ls.map(l => l.textContent));
-    return {keyframes, movie, downloadName: download.suggestedFilename(), status, progress, pathJson,
+    // The preview: a small movie of the path played in the page.
+    await page.click('#path-preview');
+    await page.waitForFunction(() => { const v = document.getElementById('preview'); return !v.hidden && v.readyState >= 2; },
+                               null, {timeout: 120000});
+    const preview = await page.$eval('#preview', v => ({width: v.videoWidth, height: v.videoHeight, duration: v.duration}));
+    return {keyframes, movie, preview, downloadName: download.suggestedFilename(), status, progress, pathJson,
             reordered, afterDelete, loaded, error: await page.$eval('#movie-error', e => (e.hidden ? '' : e.textContent)),
             pageErrors: net.errors};
   },
@@ -428,7 +471,7 @@ const scenarios = {
   },
   // The README's screenshot (docs/figures/viewer.jpg): camera mode, a keyframe added, overlays.
   async screenshot() {
-    const {page} = await open({viewport: {width: 1280, height: 940}});
+    const {page} = await open({viewport: {width: 1280, height: 1080}});
     await goto(page, '#scene=demo&between=0,1&t=0.5');
     await waitStill(page);
     await page.click('#key-add');
@@ -445,7 +488,8 @@ const scenarios = {
     await waitStill(page, 'view.orbit && view.orbit.azimuth_deg');
     await page.click('#key-add');
     const file = join(outDir, 'viewer.jpg');
-    await page.screenshot({path: file, type: 'jpeg', quality: 80});
+    await page.screenshot({path: file, type: 'jpeg', quality: 75});
+    if (process.env.SPARSEVIEW_VIEWER_PNG) await page.screenshot({path: process.env.SPARSEVIEW_VIEWER_PNG});
     return {file};
   },
 };

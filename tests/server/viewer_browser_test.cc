@@ -94,6 +94,31 @@ TEST_F(ViewerBrowser, LinkOpensThatView) {
                                 std::regex(R"(drawn=[1-9][0-9]*.*total=[1-9])")))
       << r["triangles"];
   EXPECT_LE(r["net"]["maxInFlight"], 1);
+  // A rectified link: the method selected, view morphing's frame (not the direct one).
+  EXPECT_EQ(r["rectified"], json::parse(R"({"between": [0, 1], "t": 0.5, "method": "rectified"})"));
+  EXPECT_EQ(r["rectifiedMethod"], "rectified");
+  EXPECT_NE(r["rectifiedHash"], r["hash"]);
+}
+
+TEST_F(ViewerBrowser, BlendPadSetsTheWeights) {
+  const json r = Run("blend", out_.path());
+  ASSERT_TRUE(r.is_object());
+  EXPECT_EQ(r["linked"], json::parse(R"({"blend": [0.2, 0.3, 0.5]})"));
+  // The dot on corner A (view 0): all the weight on view 0, in the fragment too.
+  EXPECT_EQ(r["corner"], json::parse(R"({"blend": [1, 0, 0]})"));
+  EXPECT_EQ(r["cornerFragment"], "#scene=demo&blend=1,0,0");
+  EXPECT_NE(r["cornerHash"], r["linkedHash"]);
+  // Past the edge B-C: A's weight negative (extrapolation); every blend sums to 1.
+  EXPECT_LT(r["beyond"]["blend"][0].get<double>(), 0.0);
+  for (const char* key : {"beyond", "typed"}) {
+    double sum = 0.0;
+    for (const json& w : r[key]["blend"])
+      sum += w.get<double>();
+    EXPECT_NEAR(sum, 1.0, 1e-9) << key;
+  }
+  EXPECT_EQ(r["typed"]["blend"][0], 0.6);  // The weight typed in the field.
+  EXPECT_EQ(r["error"], "");
+  EXPECT_LE(r["maxInFlight"], 1);
 }
 
 TEST_F(ViewerBrowser, TenSliderPositionsShowTenFramesOneRequestInFlight) {
@@ -145,13 +170,20 @@ TEST_F(ViewerBrowser, CameraDragChangesTheViewAndTheFragment) {
 TEST_F(ViewerBrowser, DraggingKeepsFifteenInteractiveFramesPerSecond) {
   const json r = Run("fps", out_.path());
   ASSERT_TRUE(r.is_object());
+  std::string load = ReadBinary("/proc/loadavg");
+  load = load.substr(0, load.find('\n'));
   std::cout << "viewer drag: " << r["shown"] << " frames shown in " << r["seconds"]
-            << " s = " << r["fps"] << " fps (" << r["size"] << ", median latency "
+            << " s = " << r["fps"] << " fps (sizes " << r["sizes"].dump() << ", median latency "
             << r["latencyMedianMs"] << " ms, server " << r["serverMedianMs"] << " ms), "
-            << r["renders"] << " render requests for " << r["moves"] << " mouse moves\n";
+            << r["renders"] << " render requests for " << r["moves"]
+            << " mouse moves; load average " << load << "\n";
   RecordProperty("fps", std::to_string(r["fps"].get<double>()));
   EXPECT_GE(r["fps"].get<double>(), 15.0) << r;
-  EXPECT_EQ(r["size"], "384x288");  // Interactive frames: half the still's size.
+  // Interactive frames: half the still's size (768x576) or less (dynamic resolution), never
+  // below a quarter.
+  EXPECT_LE(r["largest"], 384);
+  EXPECT_GE(r["smallest"], 192);
+  EXPECT_EQ(r["interactiveFrames"], r["shown"]);
   EXPECT_EQ(r["maxInFlight"], 1);
 }
 
@@ -179,6 +211,10 @@ TEST_F(ViewerBrowser, ThreeKeyframePathDownloadsAnMp4) {
   EXPECT_EQ(r["reordered"][0], r["keyframes"][1]);
   EXPECT_EQ(r["afterDelete"], 2);
   EXPECT_EQ(r["loaded"], r["keyframes"]);
+  // The preview plays in the page: a quarter of the demo's size, 4 s.
+  EXPECT_EQ(r["preview"]["width"], 192);
+  EXPECT_EQ(r["preview"]["height"], 144);
+  EXPECT_NEAR(r["preview"]["duration"].get<double>(), 4.0, 0.2);
   EXPECT_TRUE(r["pageErrors"].empty()) << r["pageErrors"];
 }
 
