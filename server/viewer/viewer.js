@@ -9,12 +9,11 @@
 'use strict';
 
 // ---- Interactive frames ------------------------------------------------------------------------
-// The one place an interactive request is made from a still one. Until the fast request mode of
-// the speed issue lands ("interactive": true), an interactive frame is the still at a smaller
-// size (the focal length scales with it): half, or less while frames come slower than
-// INTERACTIVE.targetMs (dynamic resolution, see adaptInteractive); then this becomes:
-//   const interactiveRequest = body => ({...body, interactive: true});
-const interactiveRequest = body => scaledRequest(body, INTERACTIVE.levels[INTERACTIVE.level], 80);
+// The one place an interactive request is made from a still one: the server's fast request mode
+// ("interactive": true: no MSAA, bilinear lookups, JPEG quality 75) at a smaller size (the focal
+// length scales with it): half the still's, or less while frames come slower than
+// INTERACTIVE.targetMs (dynamic resolution, see adaptInteractive).
+const interactiveRequest = body => ({...scaledRequest(body, INTERACTIVE.levels[INTERACTIVE.level]), interactive: true});
 const INTERACTIVE = {
   levels: [0.5, 0.42, 0.35, 0.3, 0.25],  // fractions of the still's size, largest first
   level: 0,
@@ -166,12 +165,13 @@ function stillRequest(view) {
   if (S.overlays.length) body.overlay = S.overlays.slice();
   return body;
 }
-// A request at `scale` times the size; a focal length given in pixels scales with the image.
-function scaledRequest(body, scale, quality) {
+// A request at `scale` times the size with the server's JPEG quality for it; a focal length given
+// in pixels scales with the image.
+function scaledRequest(body, scale) {
   const out = JSON.parse(JSON.stringify(body));
   out.width = even(body.width * scale);
   out.height = even(body.height * scale);
-  out.quality = quality;
+  delete out.quality;
   const cam = out.view.orbit || out.view.camera;
   if (cam && cam.focal_px) cam.focal_px = round(cam.focal_px * out.width / body.width, 3);
   return out;

@@ -31,11 +31,12 @@ async function open(contextOptions = {}) {
   const context = await browser.newContext({viewport: {width: 1280, height: 900}, acceptDownloads: true,
                                             ...contextOptions});
   const page = await context.newPage();
-  const net = {inFlight: 0, maxInFlight: 0, renders: 0, finished: 0, finishedAt: [], errors: []};
+  const net = {inFlight: 0, maxInFlight: 0, renders: 0, interactive: 0, finished: 0, finishedAt: [], errors: []};
   const isRender = req => req.method() === 'POST' && /\/v1\/scenes\/[^/]+\/render$/.test(new URL(req.url()).pathname);
   page.on('request', req => {
     if (!isRender(req)) return;
     net.renders++;
+    if ((req.postDataJSON() || {}).interactive === true) net.interactive++;
     net.inFlight++;
     net.maxInFlight = Math.max(net.maxInFlight, net.inFlight);
   });
@@ -265,6 +266,7 @@ const scenarios = {
     await mouse('mousePressed', cx, cy);
     const t0 = await page.evaluate(() => performance.now());
     const requests0 = net.renders;
+    const interactive0 = net.interactive;
     const wall0 = Date.now();
     let k = 0;
     const sent = [];
@@ -292,7 +294,7 @@ const scenarios = {
             lastSize: interactive.length ? `${interactive.at(-1).width}x${interactive.at(-1).height}` : '',
             latencyMedianMs: ms.length ? ms[Math.floor(ms.length / 2)] : 0,
             serverMedianMs: median('server'), headersMedianMs: median('headers'), bodyMedianMs: median('body'),
-            renders: net.renders - requests0, maxInFlight: net.maxInFlight,
+            renders: net.renders - requests0, interactiveRequests: net.interactive - interactive0, maxInFlight: net.maxInFlight,
             hud: await page.$eval('#hud', e => e.textContent)};
   },
   // Three keyframes -> MP4 (saved for the C++ side to decode); the path saved as JSON and loaded.

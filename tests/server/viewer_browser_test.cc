@@ -179,11 +179,14 @@ TEST_F(ViewerBrowser, DraggingKeepsFifteenInteractiveFramesPerSecond) {
             << " mouse moves; load average " << load << "\n";
   RecordProperty("fps", std::to_string(r["fps"].get<double>()));
   EXPECT_GE(r["fps"].get<double>(), 15.0) << r;
-  // Interactive frames: half the still's size (768x576) or less (dynamic resolution), never
-  // below a quarter.
+  // Interactive frames: the server's interactive mode at half the still's size (768x576) or less
+  // (dynamic resolution), never below a quarter.
   EXPECT_LE(r["largest"], 384);
   EXPECT_GE(r["smallest"], 192);
   EXPECT_EQ(r["interactiveFrames"], r["shown"]);
+  // Every request during the drag asked for the server's interactive mode (issue 16); the one
+  // left is the still requested at the release.
+  EXPECT_GE(r["interactiveRequests"].get<int>(), r["renders"].get<int>() - 1);
   EXPECT_EQ(r["maxInFlight"], 1);
 }
 
