@@ -721,6 +721,10 @@ async function upload(ev) {
     } else {
       throw new Error(`choose one scene tar or 2-20 photos (${files.length} chosen)`);
     }
+    if (S.scenes.some(s => s.name === name) &&
+        !confirm(`Replace scene "${name}" with the upload? Its current version goes.`)) {
+      return;
+    }
     bar.hidden = false;
     bar.value = 0;
     const x = await putScene(name, body);
