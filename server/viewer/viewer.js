@@ -210,7 +210,6 @@ const loop = {
     st.maxInFlight = Math.max(st.maxInFlight, st.inFlight);
     job.t0 = performance.now();
     try {
-      job.sent = performance.now();
       const r = await fetch(`/v1/scenes/${encodeURIComponent(job.scene)}/render`, {
         method: 'POST', headers: {'Content-Type': 'application/json'}, body: JSON.stringify(job.body)});
       if (!r.ok) {
@@ -232,6 +231,7 @@ const loop = {
   async finished(job, blob, r, msg) {
     const st = this.stats;
     const stale = job.epoch !== this.epoch;
+    const newest = job.seq === this.seq;  // no other view wanted since
     st.inFlight--;
     this.inFlight = null;
     this.pump();
@@ -241,7 +241,7 @@ const loop = {
       } else if (msg) {
         st.errors++;
         // A failure of a view that a newer one has replaced says nothing about the newer one.
-        if (!this.pending) {
+        if (newest) {
           showRenderError(`Could not render ${describe(job.body.view)}: ${msg}`);
           this.lastKey = '';  // Asking for the same view again retries it.
         } else {
@@ -278,7 +278,7 @@ const loop = {
                             width: img.naturalWidth, height: img.naturalHeight, ms};
           if (!job.interactive) S.lastStillMs = ms;
           showFrameInfo(job, r, img, ms);
-          if (!this.pending) showRenderError('');
+          if (job.seq === this.seq) showRenderError('');
         }
       }
     } catch (e) {

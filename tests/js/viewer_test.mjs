@@ -347,6 +347,9 @@ const scenarios = {
       unknownField: '#scene=demo&betwen=0,1&t=0.5',
       badCamera: '#scene=demo&camera=%%%',
       viewOutOfRange: '#scene=demo&between=0,7&t=0.5',
+      // A well-formed link the server refuses (422: the camera sees no point): its message.
+      renderRefused: '#scene=demo&camera=' + Buffer.from(JSON.stringify({orbit: {from: 0, dolly: 50}}))
+        .toString('base64').replace(/\+/g, '-').replace(/\//g, '_').replace(/=+$/, ''),
     };
     const out = {};
     for (const [name, link] of Object.entries(links)) {

@@ -243,6 +243,14 @@ TEST_F(ViewerBrowser, BadLinksShowInlineErrors) {
     EXPECT_TRUE(c["frameShown"].get<bool>());
     EXPECT_TRUE(c["pageErrors"].empty()) << c["pageErrors"];
   }
+  // A view the server refuses: its 422 message inline, the page intact.
+  const json& refused = r["renderRefused"];
+  const std::string error = refused["error"];
+  EXPECT_EQ(error.rfind("Could not render camera orbiting from view 0", 0), 0u) << error;
+  EXPECT_NE(error.find("at least 6 are needed"), std::string::npos) << error;
+  EXPECT_NE(error.find("[422 geometry_refused]"), std::string::npos) << error;
+  EXPECT_TRUE(refused["errorVisible"].get<bool>());
+  EXPECT_EQ(refused["scenes"], json::parse(R"js(["demo (3 views, 100 points)"])js"));
   // The bad link stays in the address bar to be corrected.
   EXPECT_EQ(r["tNotANumber"]["hash"], "#scene=demo&between=0,1&t=abc");
 }
