@@ -356,7 +356,10 @@ const scenarios = {
       const {page, net} = await open();
       await goto(page, link);
       await page.waitForSelector('#error:not([hidden])', {timeout: 20000});
-      await page.waitForFunction(() => window.sparseview && window.sparseview.lastShown, null, {timeout: 30000}).catch(() => {});
+      // The fallback scene's frame (none for the refused render: its error is the answer).
+      if (name !== 'renderRefused') {
+        await page.waitForFunction(() => window.sparseview && window.sparseview.lastShown, null, {timeout: 30000}).catch(() => {});
+      }
       out[name] = {error: await page.$eval('#error', e => e.textContent), errorVisible: await visible(page, '#error'),
                    scenes: await page.$$eval('#scenes .open', bs => bs.map(b => b.textContent)),
                    frameShown: await page.evaluate(() => !!(window.sparseview.lastShown)),
