@@ -13,6 +13,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -23,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/opencv_peer.h"
 #include "core/codec/codec.h"
 #include "core/codec/opencv_encoders.h"
 #include "core/render/renderer.h"
@@ -127,6 +129,7 @@ struct Fixture {
   std::unique_ptr<GlContext> context;
   std::unique_ptr<Renderer> renderer;
   std::shared_ptr<const SceneTextures> textures;
+  std::vector<cv::Mat> images;  // The textures' pixels, for the OpenCV peer.
   double upload_ms = 0.0;
 
   static Fixture& Get() {
@@ -140,6 +143,7 @@ struct Fixture {
         sources.push_back(MakeSource(s));
       const auto t0 = std::chrono::steady_clock::now();
       x.textures = SceneTextures::Upload(x.group, sources);
+      x.images = sources;
       x.upload_ms =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       const GlContextInfo& info = x.context->info();
@@ -213,6 +217,49 @@ void RenderArgs(benchmark::internal::Benchmark* b) {
 }
 BENCHMARK(BM_Render)
     ->Apply(RenderArgs)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.5);
+
+// GL draw (best composition, bilinear) against the OpenCV piecewise-affine peer
+// (bench/opencv_peer.h, single-threaded as a user would call it) on the same plan and source
+// images, alternating in one run: the ratio peer / GL per configuration; args width, height,
+// sources, MSAA samples.
+void BM_GlAgainstOpenCv(benchmark::State& state) {
+  Fixture& f = Fixture::Get();
+  const int width = static_cast<int>(state.range(0)), height = static_cast<int>(state.range(1));
+  const RenderPlan plan = MakePlan(width, height, static_cast<int>(state.range(2)));
+  RenderOptions options;
+  options.composition = Composition::kBestQuality;
+  options.filter = TextureFilter::kBilinear;
+  options.msaa_samples = static_cast<int>(state.range(3));
+  f.renderer->Render(plan, *f.textures, options);
+  std::vector<double> gl, cv_ms;
+  for (auto _ : state) {
+    const RenderResult r = f.renderer->Render(plan, *f.textures, options);
+    gl.push_back(r.timing.vertices_ms + r.timing.draw_ms);
+    const auto t0 = std::chrono::steady_clock::now();
+    cv::Mat out(height, width, CV_8UC3, cv::Scalar::all(0));
+    for (const SourcePlan& sp : plan.sources)
+      bench::PiecewiseAffineWarp(sp, f.images[size_t(sp.view)], out);
+    benchmark::DoNotOptimize(out.data);
+    cv_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    state.SetIterationTime(gl.back() / 1000.0);
+  }
+  state.SetLabel("msaa" + std::to_string(options.msaa_samples) + " bilinear");
+  state.counters["gl_draw_p50_ms"] = Median(gl);
+  state.counters["opencv_p50_ms"] = Median(cv_ms);
+  state.counters["opencv_over_gl"] = Median(cv_ms) / std::max(1e-9, Median(gl));
+}
+void PeerArgs(benchmark::internal::Benchmark* b) {
+  for (const auto& [w, h] : {std::pair{768, 576}, std::pair{1920, 1080}})
+    for (int sources : {1, 2})
+      for (int samples : {1, 4})
+        b->Args({w, h, sources, samples});
+}
+BENCHMARK(BM_GlAgainstOpenCv)
+    ->Apply(PeerArgs)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->MinTime(0.5);

@@ -45,6 +45,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench/opencv_peer.h"
 #include "core/eval/image_metrics.h"
 #include "core/eval/leave_one_out.h"
 #include "core/pipeline/novel_view.h"
@@ -361,39 +362,9 @@ struct Runner {
       const Stopwatch sw;
       plan = PlanNovelView(c.scene, pre, c.seeds, nv, c.label + " seeds");
       out = cv::Mat(s.height, s.width, CV_8UC4, cv::Scalar::all(0));
-      const cv::Rect frame(0, 0, s.width, s.height);
       warped = 0;
-      for (const SourcePlan& sp : plan->plan.sources) {
-        if (sp.view != source) continue;
-        for (const PlanTriangle& t : sp.triangles) {  // Painter's order: later on top.
-          cv::Point2f src[3], dst[3];
-          float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
-          for (int k = 0; k < 3; ++k) {
-            src[k] = cv::Point2f(float(t.src[size_t(k)].x()), float(t.src[size_t(k)].y()));
-            dst[k] = cv::Point2f(float(t.dst[size_t(k)].x()), float(t.dst[size_t(k)].y()));
-            x0 = std::min(x0, dst[k].x), y0 = std::min(y0, dst[k].y);
-            x1 = std::max(x1, dst[k].x), y1 = std::max(y1, dst[k].y);
-          }
-          if (!(x1 - x0 < 1e5f && y1 - y0 < 1e5f)) continue;  // Not finite or absurd.
-          const cv::Rect box(cv::Point(int(std::floor(x0)), int(std::floor(y0))),
-                             cv::Point(int(std::ceil(x1)) + 1, int(std::ceil(y1)) + 1));
-          const cv::Rect roi = box & frame;
-          if (roi.area() == 0) continue;
-          cv::Point poly[3];
-          for (int k = 0; k < 3; ++k) {
-            dst[k] -= cv::Point2f(float(roi.x), float(roi.y));
-            poly[k] = cv::Point(int(std::lround(dst[k].x * 16)), int(std::lround(dst[k].y * 16)));
-          }
-          const cv::Mat A = cv::getAffineTransform(src, dst);
-          cv::Mat patch;
-          cv::warpAffine(tex, patch, A, roi.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-                         cv::Scalar::all(0));
-          cv::Mat mask(roi.size(), CV_8U, cv::Scalar(0));
-          cv::fillConvexPoly(mask, poly, 3, cv::Scalar(255), cv::LINE_8, 4);
-          patch.copyTo(out(roi), mask);
-          ++warped;
-        }
-      }
+      for (const SourcePlan& sp : plan->plan.sources)
+        if (sp.view == source) warped += bench::PiecewiseAffineWarp(sp, tex, out);
       if (r > 0) ms.Add(sw);
     }
     json row = {{"scene", c.label},
