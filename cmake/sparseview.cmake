@@ -21,7 +21,8 @@ endfunction()
 # registered with CTest. Tests find real data through $SPARSEVIEW_DATA (default: the CMake cache
 # variable) and the CLI through $SPARSEVIEW_BIN (default: the built build/bin/sparseview).
 function(sv_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS" ${ARGN})
+  # RUN_SERIAL: ctest runs these tests with no other test beside them (timing-sensitive checks).
+  cmake_parse_arguments(ARG "RUN_SERIAL" "TIMEOUT" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} sv_testing GTest::gtest GTest::gmock GTest::gtest_main sv_warnings)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
@@ -31,10 +32,14 @@ function(sv_add_test name)
   # CLI tests run the real executable: build it first. Its path and the data directory are
   # compiled into sv_testing (gtest_discover_tests cannot pass a list of environment variables).
   add_dependencies(${name} sparseview)
+  set(serial FALSE)
+  if(ARG_RUN_SERIAL)
+    set(serial TRUE)
+  endif()
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST
     DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT ${ARG_TIMEOUT})
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} RUN_SERIAL ${serial})
 endfunction()
 
 # sv_add_benchmark(<name> SOURCES ... [DEPS ...]) — a Google Benchmark binary in build/bin/.

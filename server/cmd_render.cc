@@ -37,7 +37,8 @@ struct RenderArgs {
   std::string method;
   std::string composition = "blend";
   int msaa = 4;
-  int quality = 0;  // 0: codec::kDefaultJpegQuality, kInteractiveJpegQuality with --interactive.
+  // Unset: codec::kDefaultJpegQuality, kInteractiveJpegQuality with --interactive.
+  std::optional<int> quality;
   std::string background = "0,0,0";
   bool no_tjunctions = false;
   bool interactive = false;
@@ -62,12 +63,12 @@ void RunRender(const RenderArgs& a) {
     throw InputError("--msaa: " + std::to_string(a.msaa) + " is not in 1..16");
   out_opt.render.msaa_samples = a.msaa;
   out_opt.encode.format = codec::ImageFormatFromPath(a.out);
-  if (a.quality != 0 && (a.quality < 1 || a.quality > 100))
-    throw InputError("--quality: " + std::to_string(a.quality) + " is not in 1..100");
+  if (a.quality && (*a.quality < 1 || *a.quality > 100))
+    throw InputError("--quality: " + std::to_string(*a.quality) + " is not in 1..100");
   if (a.interactive) UseInteractiveSettings(&out_opt);
   out_opt.encode.jpeg_quality =
-      a.quality != 0 ? a.quality
-                     : (a.interactive ? kInteractiveJpegQuality : codec::kDefaultJpegQuality);
+      a.quality ? *a.quality
+                : (a.interactive ? kInteractiveJpegQuality : codec::kDefaultJpegQuality);
   out_opt.encode.background = codec::ParseRgb(a.background, "--background");
   render::GlContextOptions gl;
   gl.backend = render::ParseGlBackend(a.gl, "--gl");
