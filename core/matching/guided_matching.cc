@@ -283,8 +283,11 @@ DensifyReport DensifyScene(Scene* scene, const std::vector<std::vector<ViewPoint
   for (const PairGeometry& pair : geometry.pairs) {
     if (!pair.has_fundamental || pair.degenerate) continue;
     if (!taking_part(pair.view_a) || !taking_part(pair.view_b)) continue;
-    for (const auto& [from, to] :
+    for (const auto& direction :
          {std::pair{pair.view_a, pair.view_b}, {pair.view_b, pair.view_a}}) {
+      // Plain variables, not a structured binding: the lambdas below use them, and clang before
+      // 16 cannot capture structured bindings (the sanitize and fuzz presets build with clang-14).
+      const int from = direction.first, to = direction.second;
       if (grey[size_t(from)].empty() || grey[size_t(to)].empty()) continue;
       const Direction fwd = MakeDirection(*scene, geometry, grey, from, to);
       const Direction back = MakeDirection(*scene, geometry, grey, to, from);
