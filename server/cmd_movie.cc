@@ -14,6 +14,7 @@
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "core/util/json_text.h"
 #include "core/util/timing.h"
 #include "server/commands.h"
 
@@ -64,7 +65,7 @@ void RunMovie(const MovieArgs& a) {
   const auto t0 = SteadyClock::now();
   nlohmann::json doc;
   try {
-    doc = nlohmann::json::parse(ReadFile(a.path));
+    doc = ParseJsonText(ReadFile(a.path));
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(a.path + ": not valid JSON: " + e.what());
   }

@@ -17,6 +17,7 @@
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "core/util/json_text.h"
 #include "core/util/timing.h"
 #include "core/views/view_seeds.h"
 #include "server/commands.h"
@@ -79,7 +80,7 @@ void RunRender(const RenderArgs& a) {
   nlohmann::json body;
   if (!a.seeds.empty()) {
     try {
-      body = nlohmann::json::parse(ReadFile(a.seeds));
+      body = ParseJsonText(ReadFile(a.seeds));
     } catch (const nlohmann::json::parse_error& e) {
       throw InputError(a.seeds + ": not valid JSON: " + e.what());
     }

@@ -9,6 +9,7 @@
 #include "core/transfer/transfer.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "core/util/json_text.h"
 #include "server/commands.h"
 
 namespace sv::cli {
@@ -29,7 +30,7 @@ void RunTransfer(const TransferArgs& a) {
   const SceneGeometry geometry = ComputeSceneGeometry(scene);
   nlohmann::json body;
   try {
-    body = nlohmann::json::parse(ReadFile(a.seeds));
+    body = ParseJsonText(ReadFile(a.seeds));
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(a.seeds + ": not valid JSON: " + e.what());
   }

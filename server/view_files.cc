@@ -4,6 +4,7 @@
 
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "core/util/json_text.h"
 #include "server/commands.h"
 
 namespace sv::cli {
@@ -12,7 +13,7 @@ views::ViewRequest ReadViewRequest(const std::string& file, const Scene& scene,
                                    const std::vector<int>& sources) {
   nlohmann::json doc;
   try {
-    doc = nlohmann::json::parse(ReadFile(file));
+    doc = ParseJsonText(ReadFile(file));
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(file + ": not valid JSON: " + e.what());
   }

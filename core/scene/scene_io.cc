@@ -9,6 +9,7 @@
 #include "core/codec/image_file.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "core/util/json_text.h"
 
 namespace sv {
 namespace {
@@ -340,7 +341,7 @@ Scene LoadScene(const std::filesystem::path& dir, const LoadSceneOptions& option
   const std::string text = ReadFile(file);
   json doc;
   try {
-    doc = json::parse(text);
+    doc = ParseJsonText(text);
   } catch (const json::exception& e) {  // Syntax errors and number overflow (1e999).
     throw InputError(file.string() + ": not valid JSON: " + e.what());
   }

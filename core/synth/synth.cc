@@ -11,6 +11,7 @@
 #include "core/synth/tjunctions.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "core/util/json_text.h"
 
 namespace sv::synth {
 namespace {
@@ -393,7 +394,7 @@ GroundTruthFile LoadGroundTruth(const std::filesystem::path& file) {
   const std::string w = file.string();
   json j;
   try {
-    j = json::parse(ReadFile(file));
+    j = ParseJsonText(ReadFile(file));
   } catch (const json::parse_error& e) {
     throw InputError(w + ": not valid JSON: " + e.what());
   }

@@ -1,4 +1,5 @@
 #include "server/http/handler_support.h"
+#include "core/util/json_text.h"
 
 #include <sstream>
 
@@ -23,7 +24,7 @@ ApiError SceneNotFound(const std::string& name) {
 nlohmann::json ParseJsonObject(const std::string& body, const std::string& what) {
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(body);
+    j = ParseJsonText(body);
   } catch (const nlohmann::json::exception& e) {
     throw ApiError(400, "invalid_json", std::string("the body is not valid JSON: ") + e.what(),
                    "body");

@@ -285,6 +285,11 @@ TEST(Service, TransferAndRenderValidateThenUseTheEngine) {
     ExpectError(f.Call("POST", "/v1/scenes/nope/" + op, kSeeds.dump()), 404, "scene_not_found");
     ExpectError(f.Call("POST", url, "{not json"), 400, "invalid_json", "body");
     ExpectError(f.Call("POST", url, "[1, 2]"), 400, "invalid_json", "body");
+    // 100000 nested arrays under "format": refused at the parse, not a stack overflow when the
+    // error message prints the value (fuzz/request_body, issue 19).
+    ExpectError(f.Call("POST", url,
+                       "{\"format\": " + std::string(100000, '[') + std::string(100000, ']') + "}"),
+                400, "invalid_json", "body");
     ExpectError(f.Call("POST", url, kSeeds.dump(), {{"content-type", "text/plain"}}), 415,
                 "unsupported_media_type");
     Response r = f.Call("POST", url, kSeeds.dump(), {{"content-type", "application/json"}});

@@ -1,0 +1,33 @@
+// JSON text from outside the process (request bodies, scene.json, seeds documents, view and
+// camera-path files) parsed with a nesting limit. nlohmann::json::parse accepts any depth, but
+// everything that walks the result recursively does not: dump() in an error message ("got ...")
+// overflowed the stack on a 400 KB body of nested brackets and crashed the server (found with
+// fuzz/request_body and fuzz/scene_json, issue 19). No sparseview document nests deeper than 6.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+
+namespace sv {
+
+inline constexpr int kMaxJsonDepth = 64;
+
+// As nlohmann::json::parse(text): a syntax error, or arrays and objects nested deeper than
+// kMaxJsonDepth, throw nlohmann::json::parse_error (what() says which).
+inline nlohmann::json ParseJsonText(std::string_view text) {
+  using json = nlohmann::json;
+  const json::parser_callback_t limit = [](int depth, json::parse_event_t event, json&) {
+    if ((event == json::parse_event_t::object_start || event == json::parse_event_t::array_start) &&
+        depth >= kMaxJsonDepth)
+      throw json::parse_error::create(
+          101, 0,
+          "arrays and objects nested more than " + std::to_string(kMaxJsonDepth) +
+              " levels deep (accepted: at most " + std::to_string(kMaxJsonDepth) + ")",
+          static_cast<const json*>(nullptr));
+    return true;
+  };
+  return json::parse(text, limit);
+}
+
+}  // namespace sv

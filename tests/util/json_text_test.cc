@@ -1,0 +1,47 @@
+// core/util/json_text.h: the nesting limit on JSON from outside (issue 19; the fuzzers found the
+// stack overflow that deep nesting caused in the error messages that print a value).
+#include "core/util/json_text.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace sv {
+namespace {
+
+std::string Nested(int depth, const std::string& inner = "") {
+  return std::string(depth, '[') + inner + std::string(depth, ']');
+}
+
+TEST(JsonText, ParsesLikeNlohmann) {
+  const auto j = ParseJsonText(R"({"a": {"b": [1, {"c": null}]}, "d": "x"})");
+  EXPECT_EQ(j, nlohmann::json::parse(R"({"a": {"b": [1, {"c": null}]}, "d": "x"})"));
+  EXPECT_THROW(ParseJsonText("{\"a\": [1, 2"), nlohmann::json::parse_error);
+  EXPECT_THROW(ParseJsonText(""), nlohmann::json::parse_error);
+}
+
+TEST(JsonText, AcceptsTheLimitAndRefusesOneLevelMore) {
+  EXPECT_EQ(ParseJsonText(Nested(kMaxJsonDepth, "7")).dump(), Nested(kMaxJsonDepth, "7"));
+  try {
+    ParseJsonText(Nested(kMaxJsonDepth + 1));
+    FAIL() << "accepted " << kMaxJsonDepth + 1 << " levels";
+  } catch (const nlohmann::json::parse_error& e) {
+    EXPECT_NE(std::string(e.what()).find("nested more than 64 levels"), std::string::npos)
+        << e.what();
+  }
+  // Objects count as levels too.
+  std::string objects;
+  for (int i = 0; i <= kMaxJsonDepth; ++i)
+    objects += "{\"k\":";
+  objects += "1" + std::string(kMaxJsonDepth + 1, '}');
+  EXPECT_THROW(ParseJsonText(objects), nlohmann::json::parse_error);
+}
+
+TEST(JsonText, RefusesDeepNestingWithoutOverflowingTheStack) {
+  // 200000 levels parse (nlohmann's parser is not recursive) and then overflowed the stack in
+  // dump(); the limit refuses them at the first level past 64.
+  EXPECT_THROW(ParseJsonText("{\"format\": " + Nested(200000) + "}"), nlohmann::json::parse_error);
+}
+
+}  // namespace
+}  // namespace sv
