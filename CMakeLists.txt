@@ -39,6 +39,7 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
 include(cmake/sparseview.cmake)
+include(cmake/sanitize.cmake)  # SPARSEVIEW_SANITIZE, SPARSEVIEW_FUZZ (issue 19)
 
 add_subdirectory(core)
 add_subdirectory(server)
@@ -50,4 +51,10 @@ endif()
 if(SPARSEVIEW_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+# Fuzz targets (issue 19): libFuzzer executables with SPARSEVIEW_FUZZ, else corpus replay tests
+# (ctest -L fuzz).
+if(SPARSEVIEW_BUILD_TESTS OR SPARSEVIEW_FUZZ)
+  enable_testing()
+  add_subdirectory(fuzz)
 endif()

@@ -37,6 +37,9 @@ runtime_packages+=(libavcodec59 libavformat59 libavutil57 libswscale6)
 test_packages+=(yamllint nginx-light docker-compose prometheus)
 # The speed-against-error report's plot (bench/speed_vs_error.sh, issue 17; its ctest).
 test_packages+=(python3-matplotlib)
+# The sanitize and fuzz presets (CMakePresets.json, fuzz/): clang with its sanitizer and libFuzzer
+# runtimes.
+test_packages+=(clang-14 libclang-rt-14-dev)
 
 if [ "${1:-}" = "--runtime" ]; then
   packages=("${runtime_packages[@]}")
