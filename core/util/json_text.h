@@ -13,8 +13,9 @@ namespace sv {
 
 inline constexpr int kMaxJsonDepth = 64;
 
-// As nlohmann::json::parse(text): a syntax error, or arrays and objects nested deeper than
-// kMaxJsonDepth, throw nlohmann::json::parse_error (what() says which).
+// As nlohmann::json::parse(text), except that everything wrong with the text throws
+// nlohmann::json::parse_error (what() says which): a syntax error, arrays and objects nested
+// deeper than kMaxJsonDepth, a number that overflows a double (nlohmann: out_of_range).
 inline nlohmann::json ParseJsonText(std::string_view text) {
   using json = nlohmann::json;
   const json::parser_callback_t limit = [](int depth, json::parse_event_t event, json&) {
@@ -27,7 +28,16 @@ inline nlohmann::json ParseJsonText(std::string_view text) {
           static_cast<const json*>(nullptr));
     return true;
   };
-  return json::parse(text, limit);
+  try {
+    return json::parse(text, limit);
+  } catch (const json::out_of_range& e) {
+    // A number literal beyond double's range ("1e999": out_of_range 406) is bad text like a
+    // syntax error; callers catching parse_error reported it as an internal error (found with
+    // fuzz/view_spec).
+    std::string what = e.what();
+    if (const auto at = what.find("] "); at != std::string::npos) what.erase(0, at + 2);
+    throw json::parse_error::create(101, 0, what, static_cast<const json*>(nullptr));
+  }
 }
 
 }  // namespace sv

@@ -20,6 +20,21 @@ TEST(JsonText, ParsesLikeNlohmann) {
   EXPECT_THROW(ParseJsonText(""), nlohmann::json::parse_error);
 }
 
+TEST(JsonText, NumberOverflowIsAParseError) {
+  // nlohmann throws out_of_range 406 for these; the CLI's parse_error handlers missed it and
+  // reported "internal error" (fuzz/view_spec, issue 19).
+  for (const char* text : {"1e999", "{\"t\": -4E4444444}", "[0, 1e400]"}) {
+    SCOPED_TRACE(text);
+    try {
+      ParseJsonText(text);
+      FAIL() << "accepted";
+    } catch (const nlohmann::json::parse_error& e) {
+      EXPECT_NE(std::string(e.what()).find("number overflow"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(ParseJsonText("1e308").get<double>(), 1e308);
+}
+
 TEST(JsonText, AcceptsTheLimitAndRefusesOneLevelMore) {
   EXPECT_EQ(ParseJsonText(Nested(kMaxJsonDepth, "7")).dump(), Nested(kMaxJsonDepth, "7"));
   try {
