@@ -1,7 +1,8 @@
 #include "server/http/handler_support.h"
-#include "core/util/json_text.h"
 
 #include <sstream>
+
+#include "core/util/json_text.h"
 
 namespace sv::server {
 
