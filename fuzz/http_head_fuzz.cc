@@ -74,6 +74,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     sv::fuzz::Refused(e);
   }
   if (head.is_done()) return 0;
+  // Service::CheckHead answers 413 to a declared length above the route's limit before a byte of
+  // the body is read (a string_body parser reserves the declared length).
+  if (head.content_length() && *head.content_length() > sv::server::kDefaultJsonBodyLimit) return 0;
 
   http::request_parser<http::string_body> body(std::move(head));
   body.body_limit(sv::server::kDefaultJsonBodyLimit);
