@@ -2,6 +2,8 @@
 
 #include <sstream>
 
+#include "core/util/json_text.h"
+
 namespace sv::server {
 
 std::string ServerTiming(const std::vector<std::pair<std::string, double>>& stages) {
@@ -23,7 +25,7 @@ ApiError SceneNotFound(const std::string& name) {
 nlohmann::json ParseJsonObject(const std::string& body, const std::string& what) {
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(body);
+    j = ParseJsonText(body);
   } catch (const nlohmann::json::exception& e) {
     throw ApiError(400, "invalid_json", std::string("the body is not valid JSON: ") + e.what(),
                    "body");
