@@ -16,7 +16,8 @@ TEST(ParallelFor, RunsEveryIndexOnceWhateverTheThreadCount) {
   for (int threads : {0, 1, 2, 3, 16}) {
     SCOPED_TRACE(threads);
     std::vector<int> hits(1000, 0);
-    ParallelFor(int(hits.size()), [&](int i) { ++hits[i]; }, threads);
+    ParallelFor(
+        int(hits.size()), [&](int i) { ++hits[i]; }, threads);
     for (int h : hits)
       ASSERT_EQ(h, 1);
   }
