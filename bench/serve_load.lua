@@ -6,10 +6,33 @@ wrk.path = os.getenv("SV_PATH")
 wrk.body = f:read("*a")
 f:close()
 wrk.headers["Content-Type"] = "application/json"
+-- SV_INM: sent as If-None-Match (the 304 rows). SV_DISTINCT=1: every request differs (the first
+-- seed's x moved by 1e-6 px per request), so that neither the render cache nor an ETag answers it.
+local inm = os.getenv("SV_INM")
+if inm and inm ~= "" then wrk.headers["If-None-Match"] = inm end
+local distinct = os.getenv("SV_DISTINCT") == "1"
+local body = wrk.body
+local counter = 0
+-- Each wrk thread has its own Lua state: a thread id keeps their bodies apart.
+local threads = 0
+function setup(thread)
+  threads = threads + 1
+  thread:set("tid", threads)
+end
+if distinct then
+  request = function()
+    counter = counter + 1
+    local k = counter * 64 + (tid or 0)
+    local b = body:gsub('"x": ?(-?[%d%.]+)', function(v)
+      return string.format('"x": %.7f', tonumber(v) + k * 1e-6)
+    end, 1)
+    return wrk.format(nil, nil, nil, b)
+  end
+end
 
 local non2xx = 0
 response = function(status, headers, body)
-  if status < 200 or status > 299 then non2xx = non2xx + 1 end
+  if (status < 200 or status > 299) and status ~= 304 then non2xx = non2xx + 1 end
 end
 
 done = function(summary, latency, requests)

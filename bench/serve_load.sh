@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Load benchmark of the HTTP render service (issue 6): starts `sparseview serve` on a free port with
-# a fresh data directory, uploads a scene, and runs wrk against POST /v1/scenes/NAME/render for PNG
-# and JPEG at 1, 4 and 16 concurrent clients; prints a markdown table of p50/p99 latency,
-# throughput and errors, plus the Server-Timing stages of one request.
+# a fresh data directory, uploads a scene, and runs wrk against POST /v1/scenes/NAME/render at 1, 4
+# and 16 concurrent clients: distinct PNG and JPEG still frames, distinct JPEG interactive frames,
+# a repeated JPEG request (the render cache) and the same with its ETag (304); prints a markdown
+# table of p50/p99 latency, throughput and errors, plus the Server-Timing stages of one request.
 #
 #   bench/serve_load.sh                                  # the demo scene (needs core/synth)
 #   bench/serve_load.sh --scene DIR --seeds FILE         # e.g. Merton imported with
@@ -47,11 +48,13 @@ url=$(grep -o 'http://[^ ]*/' "$work/stdout" | head -1)
 tar -C "$scene" -cf - . | curl -sf -X PUT -H 'Content-Type: application/x-tar' --data-binary @- \
   "${url}v1/scenes/bench" >/dev/null
 
-for fmt in png jpeg; do
-  python3 - "$seeds" "$fmt" "$sources" >"$work/$fmt.json" <<'PY'
+for variant in png jpeg jpeg_interactive; do
+  python3 - "$seeds" "$variant" "$sources" >"$work/$variant.json" <<'PY'
 import json, sys
 doc = json.load(open(sys.argv[1]))
-doc["format"] = sys.argv[2]
+doc["format"] = "png" if sys.argv[2] == "png" else "jpeg"
+if sys.argv[2] == "jpeg_interactive":
+    doc["interactive"] = True
 if sys.argv[3]:
     doc["sources"] = [int(s) for s in sys.argv[3].split(",")]
 print(json.dumps(doc))
@@ -67,14 +70,20 @@ size=$(python3 -c "import json; d=json.load(open('$seeds')); print(f\"{d['width'
 echo "scene $(basename "$scene"), output $size, $(nproc) cores, $duration per cell"
 echo "Server-Timing (one JPEG request): $(grep -i '^server-timing' "$work/probe.h" | cut -d' ' -f2- | tr -d '\r')"
 echo
-echo "| format | clients | p50 ms | p99 ms | req/s | errors |"
+etag=$(grep -i '^etag:' "$work/probe.h" | cut -d' ' -f2- | tr -d '\r')
+echo "| request | clients | p50 ms | p99 ms | req/s | errors |"
 echo "| --- | ---: | ---: | ---: | ---: | ---: |"
-for fmt in png jpeg; do
+# Rows: distinct PNG and JPEG still frames and JPEG interactive frames (every request differs, so
+# neither the render cache nor an ETag answers it); the same JPEG request repeated (the render
+# cache answers); the same with its ETag in If-None-Match (304).
+for row in "png still:png:1:" "jpeg still:jpeg:1:" "jpeg interactive:jpeg_interactive:1:" \
+           "jpeg repeated (cache):jpeg:0:" "jpeg If-None-Match (304):jpeg:0:$etag"; do
+  IFS=: read -r name variant distinct inm <<<"$row"
   for c in $clients; do
-    line=$(SV_BODY="$work/$fmt.json" SV_PATH="/v1/scenes/bench/render" \
-      wrk -t "$(( c < $(nproc) ? c : $(nproc) ))" -c "$c" -d "$duration" --latency \
+    line=$(SV_BODY="$work/$variant.json" SV_PATH="/v1/scenes/bench/render" SV_DISTINCT="$distinct" \
+      SV_INM="$inm" wrk -t "$(( c < $(nproc) ? c : $(nproc) ))" -c "$c" -d "$duration" --latency \
       -s "$root/bench/serve_load.lua" "$url" | grep '^RESULT')
     read -r _ n errors p50 p99 rps <<<"$line"
-    echo "| $fmt | $c | $p50 | $p99 | $rps | $errors |"
+    echo "| $name | $c | $p50 | $p99 | $rps | $errors |"
   done
 done
