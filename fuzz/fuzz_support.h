@@ -16,10 +16,14 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <system_error>
 #include <vector>
+
+#include "core/util/json_text.h"
 
 namespace sv::fuzz {
 
@@ -31,6 +35,16 @@ inline void Refused(const std::exception& e) {
 
 inline std::string_view AsText(const std::uint8_t* data, std::size_t size) {
   return {reinterpret_cast<const char*>(data), size};
+}
+
+// The bytes as JSON, parsed as the loaders read text (ParseJsonText: nesting limit, a syntax
+// error is the loaders' InputError); nullopt for text that is not JSON.
+inline std::optional<nlohmann::json> ParseJsonInput(const std::uint8_t* data, std::size_t size) {
+  try {
+    return ParseJsonText(AsText(data, size));
+  } catch (const nlohmann::json::parse_error&) {
+    return std::nullopt;
+  }
 }
 
 // A directory private to this process for the parsers that read files (VGG tables, COLMAP

@@ -256,7 +256,7 @@ def vgg(vgg_dir):
         text = (vgg_dir / "2D" / name).read_bytes()
         if sel != 2:
             text = b"\n".join(text.split(b"\n")[:12]) + b"\n"
-        t.add(name.replace("001.", "valid_"), bytes([sel]) + text)
+        t.add(name.replace("001.", "synth_"), bytes([sel]) + text)
     cases = {
         "blank_between": b"1 2\n\n3 4\n", "ragged": b"1 2\n3 4 5\n", "nan": b"nan 2\n",
         "inf": b"1 inf\n", "overflow": b"1e999 2\n", "hex": b"0x10 2\n", "plus": b"+1 -2\n",
@@ -271,7 +271,7 @@ def vgg(vgg_dir):
     t.add("lines_short", b"\1" + b"1 2 3\n")
     m = Corpus("vgg_tracks")
     text = (vgg_dir / "2D" / "nview-corners").read_bytes()
-    m.add("valid_nview", b"\n".join(text.split(b"\n")[:15]) + b"\n")
+    m.add("synth_nview", b"\n".join(text.split(b"\n")[:15]) + b"\n")
     cases = {
         "stars": b"* 1 2\n0 * *\n", "negative": b"-1 2\n", "huge": b"99999999999999999999 1\n",
         "int64_max": b"9223372036854775807 0\n", "float": b"1.0 2\n", "plus": b"+1 2\n",

@@ -8,16 +8,12 @@
 
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
-#include "core/util/json_text.h"
 #include "fuzz/fuzz_support.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  nlohmann::json doc;
-  try {
-    doc = sv::ParseJsonText(sv::fuzz::AsText(data, size));  // As the loaders read the text.
-  } catch (const nlohmann::json::parse_error&) {
-    return 0;
-  }
+  const auto parsed = sv::fuzz::ParseJsonInput(data, size);
+  if (!parsed) return 0;
+  const nlohmann::json& doc = *parsed;
   try {
     const sv::Scene scene = sv::ParseSceneJson(doc, "scene.json");
   } catch (const sv::InputError& e) {

@@ -7,18 +7,14 @@
 #include <nlohmann/json.hpp>
 
 #include "core/util/error.h"
-#include "core/util/json_text.h"
 #include "core/views/camera_path.h"
 #include "core/views/view_spec.h"
 #include "fuzz/fuzz_support.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  nlohmann::json doc;
-  try {
-    doc = sv::ParseJsonText(sv::fuzz::AsText(data, size));  // As the loaders read the text.
-  } catch (const nlohmann::json::parse_error&) {
-    return 0;
-  }
+  const auto parsed = sv::fuzz::ParseJsonInput(data, size);
+  if (!parsed) return 0;
+  const nlohmann::json& doc = *parsed;
   constexpr int kViews = 4;
   try {
     const auto request = sv::views::ParseViewRequest(doc, "view request", kViews);
