@@ -26,6 +26,16 @@ if(SPARSEVIEW_CCACHE AND SPARSEVIEW_CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LA
   set(CMAKE_CXX_COMPILER_LAUNCHER ${sv_launcher})
 endif()
 
+# Build time (issue 19, bench/build_time.sh): unity builds put each target's sources into a few
+# translation units, which parse the heavy headers (Eigen, OpenCV, nlohmann-json, CLI11, Beast,
+# GoogleTest) and instantiate their templates once per batch instead of once per file;
+# RelWithDebInfo keeps line tables only (-g1: backtraces, perf and gdb line numbers, no variable
+# or type info), which is cheaper to generate and link than full -g.
+option(SPARSEVIEW_UNITY "Unity build (fewer, larger translation units)" ON)
+set(CMAKE_UNITY_BUILD ${SPARSEVIEW_UNITY})
+set(SPARSEVIEW_DEBUG_INFO "-g1" CACHE STRING "Debug-info flag of RelWithDebInfo builds (-g for full)")
+add_compile_options($<$<CONFIG:RelWithDebInfo>:${SPARSEVIEW_DEBUG_INFO}>)
+
 option(SPARSEVIEW_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(SPARSEVIEW_BUILD_TESTS "Build the tests" ON)
 option(SPARSEVIEW_BUILD_BENCHMARKS "Build the benchmarks" ON)

@@ -10,8 +10,12 @@ bash deploy/install-deps.sh --build  # The test command adds the test-only packa
 # other never flips the setting and recompiles everything.
 werror_arg=()
 if [ "${CI:-}" = "true" ]; then werror_arg=(-DSPARSEVIEW_WERROR=ON); fi
+# Ninja for a new build directory (it starts a target's compiles before the targets it links are
+# linked, which keeps both cores busy); a directory configured earlier keeps its generator.
+generator_arg=()
+if [ ! -f build/CMakeCache.txt ] && command -v ninja >/dev/null; then generator_arg=(-G Ninja); fi
 mkdir -p build
-if ! cmake -S . -B build "${werror_arg[@]}" "$@" >build/configure.log 2>&1; then
+if ! cmake -S . -B build "${generator_arg[@]}" "${werror_arg[@]}" "$@" >build/configure.log 2>&1; then
   cat build/configure.log >&2
   echo "build: configure FAILED" >&2
   exit 1

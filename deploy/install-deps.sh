@@ -18,7 +18,7 @@ runtime_packages=(
 )
 
 packages=(
-  build-essential cmake pkg-config git ca-certificates
+  build-essential cmake ninja-build pkg-config git ca-certificates
   libopencv-dev libcgal-dev libgmp-dev libmpfr-dev libeigen3-dev
   libegl-dev libegl-mesa0 libgl-dev libgles-dev libgl1-mesa-dri libosmesa6-dev libglvnd-dev
   libboost-dev libboost-system-dev

@@ -41,10 +41,11 @@ struct EvalArgs {
   double min_weight = -1;
   bool no_fill = false;
   bool no_densify = false;
+  bool keep_all_points = false;
   std::string filter = "auto";
   std::string composition = "blend";
   bool no_groups = false;
-  double replan_below = -1, replan_min = -1;
+  double replan_below = -1, replan_min = -1, place_min = -1;
   float blend_power = 1.0f;
   bool interactive = false;
 };
@@ -92,8 +93,10 @@ void RunEval(const EvalArgs& a) {
   const Scene scene = LoadScene(a.scene_dir);
   PrecomputeOptions precompute;
   precompute.planar_groups = !a.no_groups;
+  precompute.keep_all_points = a.keep_all_points;
   if (a.replan_below >= 0) precompute.consistency.replan_below = a.replan_below;
   if (a.replan_min >= 0) precompute.consistency.replan_min = a.replan_min;
+  if (a.place_min >= 0) precompute.consistency.place_min = a.place_min;
   const ScenePrecomputation pre = PrecomputeScene(scene, precompute);
   std::shared_ptr<render::GlShareGroup> group;
   try {
@@ -188,6 +191,9 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--min-weight", args->min_weight,
                   "leave out triangles photo-consistency weighs below this (comparisons)");
   cmd->add_flag("--no-fill", args->no_fill, "leave disocclusion holes unfilled (comparisons)");
+  cmd->add_flag("--keep-all-points", args->keep_all_points,
+                "keep the points only one source shows in its mesh, placed by a neighbouring plane "
+                "(comparisons)");
   cmd->add_flag("--no-densify", args->no_densify,
                 "do not densify among the sources of each view (comparisons)");
   cmd->add_flag("--no-groups", args->no_groups,
@@ -198,6 +204,9 @@ void AddEvalCommand(CLI::App& app) {
                   "(comparisons)");
   cmd->add_option("--replan-min", args->replan_min,
                   "plane selection: consistency another plane needs to be taken (comparisons)");
+  cmd->add_option("--place-min", args->place_min,
+                  "plane selection: consistency a triangle with a corner the transfer cannot "
+                  "place needs to be drawn on a neighbouring plane (> 1: never; comparisons)");
   cmd->add_option("--blend-power", args->blend_power,
                   "blend: weights are quality^power (1 = proportional; comparisons)")
       ->capture_default_str();

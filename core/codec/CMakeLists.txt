@@ -16,3 +16,6 @@ sv_add_library(sv_codec
   SOURCES codec.cc image_file.cc opencv_encoders.cc
   DEPS sv_util opencv_core
   PRIVATE_DEPS opencv_imgcodecs PNG::PNG ${SV_TURBOJPEG})
+# One object per file even in a unity build: a program links opencv_encoders.o (and so imgcodecs)
+# only when it calls it.
+set_target_properties(sv_codec PROPERTIES UNITY_BUILD OFF)

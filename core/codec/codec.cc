@@ -10,15 +10,10 @@
 
 #include "core/codec/opencv_encoders.h"
 #include "core/util/error.h"
+#include "core/util/strings.h"
 
 namespace sv::codec {
 namespace {
-
-std::string Lower(std::string s) {
-  for (char& c : s)
-    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
 
 void CheckInput(const cv::Mat& bgra, const EncodeOptions& options) {
   if (bgra.empty() || bgra.type() != CV_8UC4) {
@@ -151,7 +146,7 @@ ImageFormat ParseImageFormat(const std::string& text, const std::string& field) 
 }
 
 ImageFormat ImageFormatFromPath(const std::filesystem::path& path) {
-  const std::string ext = Lower(path.extension().string());
+  const std::string ext = AsciiLower(path.extension().string());
   if (ext == ".png") return ImageFormat::kPng;
   if (ext == ".jpg" || ext == ".jpeg") return ImageFormat::kJpeg;
   throw InputError("output file '" + path.string() + "' must end in .png, .jpg or .jpeg (got '" +

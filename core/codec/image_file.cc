@@ -11,15 +11,10 @@
 #include <string>
 
 #include "core/util/error.h"
+#include "core/util/strings.h"
 
 namespace sv::codec {
 namespace {
-
-std::string Lower(std::string s) {
-  for (char& c : s)
-    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
 
 // ---- PNG -------------------------------------------------------------------------------------
 
@@ -409,7 +404,7 @@ cv::Mat DecodeImageBgr(const void* data, std::size_t size) {
 
 std::vector<std::uint8_t> EncodeImageFile(const cv::Mat& image, const std::string& extension) {
   if (image.empty()) throw InputError("cannot write an empty image");
-  const std::string ext = Lower(extension);
+  const std::string ext = AsciiLower(extension);
   if (ext == ".png") return EncodePng(image);
   if (ext == ".jpg" || ext == ".jpeg") return EncodeJpeg(image);
   if (ext == ".pgm") return EncodePnm(image, false);

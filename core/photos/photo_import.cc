@@ -12,6 +12,7 @@
 #include "core/photos/photo_io.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "core/util/strings.h"
 
 namespace sv::photos {
 namespace fs = std::filesystem;
@@ -23,12 +24,6 @@ struct ViewData {
   ViewFeatures features;
   ViewCorners corners;
 };
-
-std::string Lower(std::string s) {
-  for (char& c : s)
-    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
 
 double Round4(double v) {
   return std::round(v * 1e4) / 1e4;
@@ -235,7 +230,7 @@ ImportedPhotos ImportPhotos(const std::vector<fs::path>& files, const PhotoImpor
     sv.width = d.photo.bgr.cols;
     sv.height = d.photo.bgr.rows;
     sv.edges = edges.edges[size_t(v)];
-    std::string ext = Lower(files[size_t(v)].extension().string());
+    std::string ext = AsciiLower(files[size_t(v)].extension().string());
     if (ext == ".jpeg") ext = ".jpg";
     std::string bytes = ReadFile(files[size_t(v)]);
     bool copy = d.photo.upright_as_stored();

@@ -9,18 +9,13 @@
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "core/util/strings.h"
 
 namespace sv::photos {
 namespace fs = std::filesystem;
 namespace {
 
 constexpr std::string_view kExtensions[] = {".jpg", ".jpeg", ".png", ".pgm", ".ppm"};
-
-std::string Lower(std::string s) {
-  for (char& c : s)
-    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
 
 }  // namespace
 
@@ -35,7 +30,7 @@ std::vector<fs::path> ListPhotos(const fs::path& dir) {
   for (const auto& entry : it) {
     std::error_code ec2;
     if (!entry.is_regular_file(ec2)) continue;
-    const std::string ext = Lower(entry.path().extension().string());
+    const std::string ext = AsciiLower(entry.path().extension().string());
     if (std::find(std::begin(kExtensions), std::end(kExtensions), ext) != std::end(kExtensions))
       files.push_back(entry.path());
   }

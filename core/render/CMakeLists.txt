@@ -6,3 +6,6 @@ sv_add_library(sv_render
           hole_fill.cc
   DEPS sv_plan sv_scene sv_util OpenGL::EGL opencv_core Eigen3::Eigen
   PRIVATE_DEPS opencv_imgproc ${CMAKE_DL_LIBS})
+# Renderer::Impl holds vectors of file-local types: compiled on its own in a unity build, where it
+# would be an included file and GCC warns about such members (-Wsubobject-linkage).
+set_source_files_properties(renderer.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

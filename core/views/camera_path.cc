@@ -10,11 +10,6 @@
 namespace sv::views {
 namespace {
 
-[[noreturn]] void Fail(const std::string& source, const std::string& field,
-                       const std::string& what) {
-  throw InputError((source.empty() ? "" : source + ": ") + field + ": " + what, field);
-}
-
 double Lerp(double a, double b, double s) {
   return (1.0 - s) * a + s * b;
 }
@@ -94,34 +89,34 @@ CameraPath ParseCameraPath(const nlohmann::json& doc, const std::string& source,
     const auto& f = doc["fps"];
     if (!f.is_number() || !std::isfinite(f.get<double>()) || f.get<double>() <= 0 ||
         f.get<double>() > kMaxFps)
-      Fail(source, "fps", "must be a number in (0, 120], got " + f.dump().substr(0, 60));
+      FailField(source, "fps", "must be a number in (0, 120], got " + f.dump().substr(0, 60));
     path.fps = f.get<double>();
   }
   if (!doc.contains("keyframes"))
-    Fail(source, "keyframes", "missing (an array of {\"time\": seconds, \"view\": {...}})");
+    FailField(source, "keyframes", "missing (an array of {\"time\": seconds, \"view\": {...}})");
   const auto& kf = doc["keyframes"];
   if (!kf.is_array() || kf.size() < 2)
-    Fail(source, "keyframes", "must be an array of at least two keyframes");
+    FailField(source, "keyframes", "must be an array of at least two keyframes");
   if (kf.size() > size_t(kMaxKeyframes))
-    Fail(source, "keyframes",
-         "too many keyframes (" + std::to_string(kf.size()) + " > " +
-             std::to_string(kMaxKeyframes) + ")");
+    FailField(source, "keyframes",
+              "too many keyframes (" + std::to_string(kf.size()) + " > " +
+                  std::to_string(kMaxKeyframes) + ")");
   for (size_t k = 0; k < kf.size(); ++k) {
     const std::string f = "keyframes[" + std::to_string(k) + "]";
     RejectUnknownFields(kf[k], f, {"time", "view"}, source);
-    if (!kf[k].contains("time")) Fail(source, f + ".time", "missing (seconds)");
+    if (!kf[k].contains("time")) FailField(source, f + ".time", "missing (seconds)");
     const auto& t = kf[k]["time"];
     if (!t.is_number() || !std::isfinite(t.get<double>()) || t.get<double>() < 0 ||
         t.get<double>() > 86400)
-      Fail(source, f + ".time",
-           "must be a number of seconds in [0, 86400], got " + t.dump().substr(0, 60));
+      FailField(source, f + ".time",
+                "must be a number of seconds in [0, 86400], got " + t.dump().substr(0, 60));
     Keyframe key;
     key.time = t.get<double>();
     if (k > 0 && !(key.time > path.keyframes.back().time))
-      Fail(source, f + ".time",
-           "must be later than the previous keyframe's (" +
-               FormatValue(path.keyframes.back().time) + " s)");
-    if (!kf[k].contains("view")) Fail(source, f + ".view", "missing");
+      FailField(source, f + ".time",
+                "must be later than the previous keyframe's (" +
+                    FormatValue(path.keyframes.back().time) + " s)");
+    if (!kf[k].contains("view")) FailField(source, f + ".view", "missing");
     try {
       key.view = ParseViewSpec(kf[k]["view"], f + ".view", num_views);
     } catch (const GeometryError& e) {

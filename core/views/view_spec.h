@@ -103,6 +103,11 @@ ViewRequest ParseViewRequest(const nlohmann::json& doc, const std::string& sourc
 void ParseRequestCommon(const nlohmann::json& doc, const std::string& source, int num_views,
                         ViewRequest* request);
 
+// Throws the InputError "<source>: <field>: <what>" naming `field` (the source part left out when
+// `source` is empty): how view specifications and camera paths report a bad field.
+[[noreturn]] void FailField(const std::string& source, const std::string& field,
+                            const std::string& what);
+
 // InputError naming `field` unless `doc` is an object whose keys are all in `allowed`.
 void RejectUnknownFields(const nlohmann::json& doc, const std::string& field,
                          const std::set<std::string>& allowed, const std::string& source = "");

@@ -11,6 +11,7 @@
 #include "core/util/fs.h"
 #include "server/http/engine.h"
 #include "server/http/log.h"
+#include "tests/server/quiet_log.h"
 #include "tests/testing/testing.h"
 
 namespace sv::server {
@@ -18,11 +19,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::sv::testing::TempDir;
-
-Logger& QuietLog() {
-  static Logger log(2, false);
-  return log;
-}
 
 struct Replica {
   Replica(const fs::path& data, const std::string& name)

@@ -21,6 +21,7 @@
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
 #include "server/http/log.h"
+#include "tests/server/quiet_log.h"
 #include "tests/server/server_testing.h"
 #include "tests/testing/testing.h"
 
@@ -31,11 +32,6 @@ namespace fs = std::filesystem;
 using ::sv::testing::ListTree;
 using ::sv::testing::TempDir;
 using ::sv::testing::TestSceneSpec;
-
-Logger& QuietLog() {
-  static Logger log(2, false);
-  return log;
-}
 
 // A store as the server builds it, with the engine of this build preparing scenes.
 struct StoreFixture {

@@ -9,6 +9,7 @@
 
 #include "core/util/error.h"
 #include "server/http/log.h"
+#include "tests/server/quiet_log.h"
 #include "tests/server/server_testing.h"
 #include "tests/testing/testing.h"
 
@@ -18,11 +19,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using ::sv::testing::TempDir;
-
-Logger& QuietLog() {
-  static Logger log(2, false);
-  return log;
-}
 
 struct ServiceFixture {
   explicit ServiceFixture(ServiceOptions so = {}, std::size_t render_capacity = 8)

@@ -15,6 +15,7 @@
 #include "core/synth/synth.h"
 #include "server/http/log.h"
 #include "server/http/service.h"
+#include "tests/server/quiet_log.h"
 #include "tests/server/server_testing.h"
 #include "tests/testing/testing.h"
 
@@ -23,11 +24,6 @@ namespace {
 
 using nlohmann::json;
 using ::sv::testing::TempDir;
-
-Logger& QuietLog() {
-  static Logger log(2, false);
-  return log;
-}
 
 struct Fixture {
   explicit Fixture(ServiceOptions so = {})
