@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <numeric>
 #include <span>
+#include <utility>
 
 #include "core/geometry/homography.h"
 #include "core/geometry/projective.h"
@@ -245,9 +246,11 @@ std::optional<Eigen::Matrix3d> SceneGeometry::Fundamental(int from, int to) cons
 
 const PairGeometry* SceneGeometry::FindPair(int a, int b) const {
   if (a > b) std::swap(a, b);
-  for (const auto& p : pairs)
-    if (p.view_a == a && p.view_b == b) return &p;
-  return nullptr;
+  const auto it = std::lower_bound(pairs.begin(), pairs.end(), std::pair(a, b),
+                                   [](const PairGeometry& p, const std::pair<int, int>& key) {
+                                     return std::pair(p.view_a, p.view_b) < key;
+                                   });
+  return it != pairs.end() && it->view_a == a && it->view_b == b ? &*it : nullptr;
 }
 
 SceneGeometry ComputeSceneGeometry(const Scene& scene, const SceneGeometryOptions& options) {

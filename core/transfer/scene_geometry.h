@@ -89,7 +89,10 @@ struct PairGeometry {
 
 struct SceneGeometry {
   std::vector<ViewFrame> views;
-  std::vector<PairGeometry> pairs;  // every pair a < b sharing at least one point
+  // Every pair a < b sharing at least one point, sorted by (view_a, view_b) (FindPair relies on
+  // it: a binary search, since a 50-view scene has 1,225 pairs and each request asks several
+  // times).
+  std::vector<PairGeometry> pairs;
   std::vector<std::string> warnings;
   double compute_ms = 0.0;
   // The pair of views a and b in either order, or nullptr.

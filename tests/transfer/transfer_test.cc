@@ -2,6 +2,7 @@
 // relative to the oracle (true cameras), and every hard case of issue 3 as its own test.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <set>
@@ -508,4 +509,43 @@ TEST(Transfer, SynthHouseSceneFromTheSynthModule) {
 }
 
 }  // namespace
+// FindPair is a binary search over the sorted pairs: the same pair in either order as a linear
+// search finds it, and nullptr for a pair that shares no point (views 0 and 5 of a wide arc with
+// their common points removed from view 5) or a view that does not exist.
+TEST(SceneGeometry, FindPairMatchesALinearSearchInEitherOrder) {
+  synth::SynthOptions o;
+  o.path.num_views = 6;
+  o.path.span_deg = 100.0;
+  o.render = false;
+  o.default_novel_views = false;
+  Scene scene = synth::ToScene(synth::Synthesize(o));
+  std::set<PointId> in_0;
+  for (const ViewPoint& p : scene.views[0].points)
+    in_0.insert(p.id);
+  auto& pts = scene.views[5].points;
+  pts.erase(std::remove_if(pts.begin(), pts.end(),
+                           [&](const ViewPoint& p) { return in_0.count(p.id) > 0; }),
+            pts.end());
+  scene.views[5].edges.clear();
+  const SceneGeometry g = ComputeSceneGeometry(scene);
+  ASSERT_TRUE(std::is_sorted(g.pairs.begin(), g.pairs.end(), [](const auto& x, const auto& y) {
+    return std::pair(x.view_a, x.view_b) < std::pair(y.view_a, y.view_b);
+  }));
+  int found = 0;
+  for (int a = 0; a < 6; ++a)
+    for (int b = 0; b < 6; ++b) {
+      const PairGeometry* linear = nullptr;
+      for (const PairGeometry& p : g.pairs)
+        if (p.view_a == std::min(a, b) && p.view_b == std::max(a, b)) linear = &p;
+      EXPECT_EQ(g.FindPair(a, b), linear) << a << " " << b;
+      EXPECT_EQ(g.FindPair(a, b), g.FindPair(b, a));
+      found += linear != nullptr;
+    }
+  EXPECT_EQ(g.FindPair(0, 5), nullptr);
+  EXPECT_EQ(g.FindPair(2, 99), nullptr);
+  EXPECT_EQ(g.FindPair(-1, 0), nullptr);
+  EXPECT_EQ(found, 2 * int(g.pairs.size()));  // a != b in both orders; a == b never.
+  EXPECT_EQ(int(g.pairs.size()), 14);         // 15 pairs of 6 views, less (0, 5).
+}
+
 }  // namespace sv
