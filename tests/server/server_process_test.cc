@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <future>
 #include <map>
@@ -614,6 +615,12 @@ TEST(ServerProcess, OversizedBodiesAre413BeforeTheBodyIsSent) {
 }
 
 TEST(ServerProcess, AcceptLoopSurvivesRunningOutOfDescriptors) {
+  // Under the sanitize preset (which sets SPARSEVIEW_SANITIZE_RUN) the sanitizer runtimes need
+  // descriptors of their own: UBSan's vptr check probes the vtable's memory through pipe(2), which
+  // fails while the server has none left, and reports a valid object as "invalid vptr" (seen in
+  // shared_ptr_base.h under Asio's strand, 2026-12-18); its symbolizer cannot start either.
+  if (std::getenv("SPARSEVIEW_SANITIZE_RUN") != nullptr)
+    GTEST_SKIP() << "sanitizer runtimes need file descriptors that this test takes away";
   TempDir root;
   ServerProcess server(root / "data", {.args = {"--no-demo"}, .nofile_limit = 64});
   server.WaitLoaded();

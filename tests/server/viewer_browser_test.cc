@@ -178,7 +178,13 @@ TEST_F(ViewerBrowser, DraggingKeepsFifteenInteractiveFramesPerSecond) {
             << r["renders"] << " render requests for " << r["moves"]
             << " mouse moves; load average " << load << "\n";
   RecordProperty("fps", std::to_string(r["fps"].get<double>()));
-  EXPECT_GE(r["fps"].get<double>(), 15.0) << r;
+  // The frame rate is the product's, not an instrumented build's: the sanitize preset (which
+  // sets SPARSEVIEW_SANITIZE_RUN) runs the server about 5x slower (measured 5.5 fps, 162 ms per
+  // frame on the server); there the rest of the drag is still checked.
+  if (std::getenv("SPARSEVIEW_SANITIZE_RUN") == nullptr) {
+    EXPECT_GE(r["fps"].get<double>(), 15.0) << r;
+  }
+  EXPECT_GT(r["shown"].get<int>(), 0) << r;
   // Interactive frames: the server's interactive mode at half the still's size (768x576) or less
   // (dynamic resolution), never below a quarter.
   EXPECT_LE(r["largest"], 384);
