@@ -5,28 +5,9 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "core/colmap/colmap_model.h"
-#include "core/util/error.h"
-#include "fuzz/fuzz_support.h"
+#include "fuzz/colmap_fuzz.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const auto parts = sv::fuzz::SplitParts(sv::fuzz::AsText(data, size), 3);
-  const auto dir = sv::fuzz::FreshDir("model");
-  sv::fuzz::WriteBytes(dir / "cameras.bin", parts[0]);
-  sv::fuzz::WriteBytes(dir / "images.bin", parts[1]);
-  sv::fuzz::WriteBytes(dir / "points3D.bin", parts[2]);
-  sv::colmap::Model model;
-  try {
-    model = sv::colmap::ReadModel(dir, sv::colmap::Format::kBinary);
-  } catch (const sv::InputError& e) {
-    sv::fuzz::Refused(e);
-    return 0;
-  }
-  const auto again = sv::fuzz::FreshDir("again");
-  sv::colmap::WriteModelBinary(model, again);
-  const sv::colmap::Model back = sv::colmap::ReadModel(again, sv::colmap::Format::kBinary);
-  if (back.cameras.size() != model.cameras.size() || back.images.size() != model.images.size() ||
-      back.points3D.size() != model.points3D.size())
-    __builtin_trap();
-  return 0;
+  return sv::fuzz::FuzzColmapModel(data, size, sv::colmap::Format::kBinary, ".bin",
+                                   &sv::colmap::WriteModelBinary);
 }

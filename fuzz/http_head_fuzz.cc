@@ -17,6 +17,7 @@
 #include "fuzz/fuzz_support.h"
 #include "server/http/http_server.h"
 #include "server/http/message.h"
+#include "server/http/request_head.h"
 #include "server/http/service.h"
 
 namespace beast = boost::beast;
@@ -57,15 +58,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   sv::server::Request req;
   const auto& h = head.get();
-  req.method = std::string(h.method_string());
-  req.target = std::string(h.target());
-  for (const auto& f : h) {
-    std::string name(f.name_string());
-    std::transform(name.begin(), name.end(), name.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    auto [it, inserted] = req.headers.emplace(name, std::string(f.value()));
-    if (!inserted) it->second += ", " + std::string(f.value());
-  }
+  sv::server::CopyRequestHead(h, &req);
   (void)h.keep_alive();
   try {
     const sv::server::RouteMatch match = sv::server::MatchRoute(req.method, req.Path());

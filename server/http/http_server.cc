@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "server/http/log.h"
+#include "server/http/request_head.h"
 #include "server/http/scene_store.h"
 #include "server/http/service.h"
 
@@ -205,15 +206,7 @@ class Session : public std::enable_shared_from_this<Session> {
     idle_ = false;
     header_done_at_ = Clock::now();
     auto& h = head_->get();
-    req_.method = std::string(h.method_string());
-    req_.target = std::string(h.target());
-    for (const auto& f : h) {
-      std::string name(f.name_string());
-      std::transform(name.begin(), name.end(), name.begin(),
-                     [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-      auto [it, inserted] = req_.headers.emplace(name, std::string(f.value()));
-      if (!inserted) it->second += ", " + std::string(f.value());
-    }
+    CopyRequestHead(h, &req_);
     req_.remote = remote_;
     const std::string_view rid = req_.Header("x-request-id");
     req_.request_id = IsPrintableToken(rid) ? std::string(rid) : NewRequestId();
