@@ -41,8 +41,8 @@ if command -v cmake >/dev/null && cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYP
     echo "build failed: tail of $out/build.log"; tail -20 "$out/build.log"
   fi
   # Tests are optional (need GoogleTest); failures to build them do not stop the benchmark.
-  cmake --build "$build" -j"$jobs" --target render_renderer_test render_gl_context_test \
-    render_threads_test >"$out/build-tests.log" 2>&1 || echo "render tests not built (see build-tests.log)"
+  cmake --build "$build" -j"$jobs" --target render_test >"$out/build-tests.log" 2>&1 ||
+    echo "render tests not built (see build-tests.log)"
 else
   echo "cmake configure failed or cmake absent: tail of $out/cmake.log"
   tail -20 "$out/cmake.log" 2>/dev/null
@@ -69,7 +69,7 @@ else
   status=3
 fi
 
-for t in render_gl_context_test render_renderer_test render_threads_test; do
+for t in render_test; do
   if [ -x "$build/tests/$t" ]; then
     echo "== $t (EGL)"
     timeout 120 "$build/tests/$t" --gtest_filter='*egl*:GlContextSelection.*:GlBackendParse.*' \

@@ -6,6 +6,11 @@ if(SPARSEVIEW_WERROR)
   target_compile_options(sv_warnings INTERFACE -Werror)
 endif()
 
+# The test and fuzz-replay programs' own sources: SPARSEVIEW_TEST_OPT (-Og) in optimized builds.
+add_library(sv_test_code INTERFACE)
+target_compile_options(sv_test_code INTERFACE
+  $<$<CONFIG:RelWithDebInfo,Release,MinSizeRel>:${SPARSEVIEW_TEST_OPT}>)
+
 # sv_add_library(<name> SOURCES ... [DEPS public...] [PRIVATE_DEPS ...])
 # One core module = one static library; headers are included from the project root
 # ("core/scene/scene.h").
@@ -24,7 +29,8 @@ function(sv_add_test name)
   # RUN_SERIAL: ctest runs these tests with no other test beside them (timing-sensitive checks).
   cmake_parse_arguments(ARG "RUN_SERIAL" "TIMEOUT" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_DEPS} sv_testing GTest::gtest GTest::gmock GTest::gtest_main sv_warnings)
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} sv_testing GTest::gtest GTest::gmock GTest::gtest_main sv_warnings
+                        sv_test_code)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)

@@ -52,7 +52,7 @@ struct Case {
   int only_source = -1;        // >= 0: only that plan source is drawn (and scored).
 };
 
-struct Score {
+struct FacetScore {
   // Pixels whose visible facet a used source models there (a triangle of that facet, drawn with
   // that facet's plane): what the order, the culling and the choice between sources decide.
   long counted = 0, correct = 0, holes = 0, wrong = 0;
@@ -74,7 +74,7 @@ cv::Mat LabelImage(const cv::Mat& facet_id) {
   return out;
 }
 
-Score RunCase(const Case& c) {
+FacetScore RunCase(const Case& c) {
   synth::SynthOptions o = mesh::testing::OcclusionSceneOptions(c.preset, c.novel, c.noise_px);
   o.mark_tjunctions = true;
   const synth::SynthScene synth = synth::Synthesize(o);
@@ -193,7 +193,7 @@ Score RunCase(const Case& c) {
         }
     return kNotSeen;
   };
-  Score s;
+  FacetScore s;
   cv::Mat category(gt.size(), CV_8UC3, cv::Scalar(0, 0, 0));
   for (int y = 1; y + 1 < gt.rows; ++y)
     for (int x = 1; x + 1 < gt.cols; ++x) {
@@ -235,7 +235,7 @@ class PlanVisibility : public ::testing::TestWithParam<Case> {};
 
 TEST_P(PlanVisibility, PaintedLabelIsTheVisibleFacet) {
   if (!render::testing::GlAvailable()) GTEST_SKIP() << "no GL context";
-  const Score s = RunCase(GetParam());
+  const FacetScore s = RunCase(GetParam());
   EXPECT_GT(s.counted, 50000);
   EXPECT_GE(s.Fraction(), 0.99);
   // Modelled pixels are most of what the sources see (measured 91-95%), and the rest is mostly
@@ -252,7 +252,7 @@ TEST(PlanVisibilityControl, WithoutPlaneSelectionSeenPixelsFail) {
   Case c{"between_no_plane_selection", synth::Preset::kHouseOccluded, mesh::testing::BetweenCamera,
          0.0};
   c.select_planes = false;
-  const Score s = RunCase(c);
+  const FacetScore s = RunCase(c);
   EXPECT_LT(s.SeenFraction(), 0.95);
 }
 
@@ -266,10 +266,10 @@ TEST(PlanVisibilityControl, ReversedOrderFails) {
   if (!render::testing::GlAvailable()) GTEST_SKIP() << "no GL context";
   Case c{"turn_away_one_source", synth::Preset::kHouseOccluded, mesh::testing::TurnAwayCamera, 0.0};
   c.only_source = 2;
-  const Score proper = RunCase(c);
+  const FacetScore proper = RunCase(c);
   c.name = "turn_away_reversed";
   c.reverse_order = true;
-  const Score reversed = RunCase(c);
+  const FacetScore reversed = RunCase(c);
   EXPECT_LT(reversed.Fraction(), 0.99);
   EXPECT_GT(reversed.wrong, 3 * proper.wrong);
 }

@@ -1,8 +1,7 @@
 # GL tests run on Mesa llvmpipe in CI, once per backend (EGL, OSMesa); a backend that is absent
-# makes its cases skip with the reason. The convention test needs no GL.
-sv_add_test(render_gl_context_test SOURCES gl_context_test.cc DEPS sv_render)
-sv_add_test(render_renderer_test SOURCES renderer_test.cc DEPS sv_render opencv_imgproc)
-sv_add_test(render_threads_test SOURCES threads_test.cc DEPS sv_render)
-sv_add_test(render_convention_test SOURCES gl_convention_test.cc DEPS sv_render)
-sv_add_test(render_overlay_test SOURCES overlay_test.cc DEPS sv_render opencv_imgproc)
-sv_add_test(render_hole_fill_test SOURCES hole_fill_test.cc DEPS sv_render)
+# makes its cases skip with the reason. The convention cases need no GL. One program: CTest runs
+# each case in a process of its own, so the cases share no GL state.
+sv_add_test(render_test
+  SOURCES gl_context_test.cc renderer_test.cc threads_test.cc gl_convention_test.cc overlay_test.cc
+          hole_fill_test.cc
+  DEPS sv_render opencv_imgproc)

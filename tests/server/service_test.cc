@@ -10,6 +10,7 @@
 #include "core/util/error.h"
 #include "server/http/log.h"
 #include "tests/server/quiet_log.h"
+#include "tests/server/response_checks.h"
 #include "tests/server/server_testing.h"
 #include "tests/testing/testing.h"
 
@@ -69,30 +70,6 @@ struct ServiceFixture {
   Metrics metrics;
   Service service;
 };
-
-// The error body of `r`: {"error": {"code", "message", "field"}} with status `status` and `code`.
-json ExpectError(const Response& r, int status, const std::string& code,
-                 const std::string& field = "") {
-  EXPECT_EQ(r.status, status) << r.body;
-  EXPECT_EQ(r.content_type, "application/json");
-  json j = json::parse(r.body);
-  EXPECT_TRUE(j.contains("error")) << r.body;
-  const json& e = j["error"];
-  EXPECT_EQ(e.value("code", ""), code) << r.body;
-  EXPECT_FALSE(e.value("message", "").empty()) << r.body;
-  EXPECT_TRUE(e.contains("field") && e["field"].is_string()) << r.body;
-  if (!field.empty()) {
-    EXPECT_EQ(e.value("field", ""), field) << r.body;
-  }
-  EXPECT_EQ(r.error_code, code);
-  return j;
-}
-
-std::string HeaderOf(const Response& r, const std::string& name) {
-  for (const auto& [k, v] : r.headers)
-    if (k == name) return v;
-  return "";
-}
 
 const json kSeeds = ::sv::testing::TooFewSeeds();
 

@@ -16,6 +16,7 @@
 #include "server/http/log.h"
 #include "server/http/service.h"
 #include "tests/server/quiet_log.h"
+#include "tests/server/response_checks.h"
 #include "tests/server/server_testing.h"
 #include "tests/testing/testing.h"
 
@@ -72,19 +73,6 @@ struct Fixture {
   Metrics metrics;
   Service service;
 };
-
-void ExpectError(const Response& r, int status, const std::string& code, const std::string& field) {
-  EXPECT_EQ(r.status, status) << r.body;
-  const json j = json::parse(r.body);
-  EXPECT_EQ(j["error"]["code"], code) << r.body;
-  EXPECT_EQ(j["error"]["field"], field) << r.body;
-}
-
-std::string HeaderOf(const Response& r, const std::string& name) {
-  for (const auto& [k, v] : r.headers)
-    if (k == name) return v;
-  return "";
-}
 
 const json kRectified = {{"width", 384},
                          {"height", 288},
