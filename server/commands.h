@@ -10,6 +10,7 @@
 
 #include "core/scene/scene.h"
 #include "core/views/view_spec.h"
+#include "server/run.h"
 
 namespace sv::cli {
 
@@ -37,9 +38,5 @@ views::ViewRequest ReadViewRequest(const std::string& file, const Scene& scene,
                                    const std::vector<int>& sources);
 // Prints a view's validity report (sources and why, one-camera residual, warnings) on stdout.
 void PrintViewReport(const nlohmann::json& report);
-
-// Parses argv, runs the chosen subcommand, returns the process exit code (0 ok, 2 bad input,
-// 1 internal error), printing "sparseview: error: ..." on stderr for failures.
-int Run(int argc, char** argv);
 
 }  // namespace sv::cli

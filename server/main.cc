@@ -1,4 +1,4 @@
-#include "server/commands.h"
+#include "server/run.h"
 
 int main(int argc, char** argv) {
   return sv::cli::Run(argc, argv);
