@@ -44,6 +44,17 @@ add_compile_options($<$<CONFIG:RelWithDebInfo>:${SPARSEVIEW_DEBUG_INFO}>)
 set(SPARSEVIEW_TEST_OPT "-Og" CACHE STRING
     "Optimization flag of the test and fuzz-replay programs' own sources in optimized builds")
 
+# lld links in a third of the time of GNU ld (the test programs link OpenCV, CGAL's GMP/MPFR,
+# Boost and FFmpeg); used whenever the compiler accepts it (lld-14 from install-deps.sh).
+option(SPARSEVIEW_LLD "Link with lld when the compiler accepts -fuse-ld=lld" ON)
+if(SPARSEVIEW_LLD)
+  include(CheckLinkerFlag)
+  check_linker_flag(CXX -fuse-ld=lld SPARSEVIEW_HAVE_LLD)
+  if(SPARSEVIEW_HAVE_LLD)
+    add_link_options(-fuse-ld=lld)
+  endif()
+endif()
+
 option(SPARSEVIEW_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(SPARSEVIEW_BUILD_TESTS "Build the tests" ON)
 option(SPARSEVIEW_BUILD_BENCHMARKS "Build the benchmarks" ON)

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Clean-build time of sparseview (issue 19): exports the committed tree (git archive HEAD) into a
-# fresh directory, configures and builds everything as deploy/build.sh does (Ninja when it is
-# installed, unless the arguments give -G; all cores) with ccache off, and prints the core count,
-# the load average before and after, the wall time and the CPU time (user + sys over all
-# processes). On a shared machine the wall time depends on the other load; the CPU time is the
+# fresh directory, configures and builds everything as deploy/build.sh does (Ninja and clang-14
+# when installed, unless the arguments or CC/CXX say otherwise: deploy/new_build_args.sh; all
+# cores) with ccache off, and prints the compiler, the core count, the load average before and
+# after, the wall time and the CPU time (user + sys over all processes). On a shared machine the wall time depends on the other load; the CPU time is the
 # comparable figure (on N idle cores the wall time is about CPU / N).
 #   bench/build_time.sh [--keep] [extra CMake configure arguments]
 set -euo pipefail
@@ -17,11 +17,14 @@ jobs=$(nproc 2>/dev/null || echo 2)
 export CCACHE_DISABLE=1
 echo "build_time: commit $(git -C "$root" rev-parse --short HEAD), $jobs cores," \
   "load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
-generator_arg=()
-if command -v ninja >/dev/null && [[ " $* " != *" -G"* ]]; then generator_arg=(-G Ninja); fi
+source "$root/deploy/new_build_args.sh"
+new_args=()
+sv_new_build_args new_args "$@"
 start=$(date +%s.%N)
-cmake -S "$work/src" -B "$work/build" "${generator_arg[@]}" -DSPARSEVIEW_CCACHE=OFF "$@" \
+cmake -S "$work/src" -B "$work/build" "${new_args[@]}" -DSPARSEVIEW_CCACHE=OFF "$@" \
   >"$work/configure.log" 2>&1 || { cat "$work/configure.log" >&2; exit 1; }
+echo "build_time: $(sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' "$work/build/CMakeCache.txt")," \
+  "$(grep -c '^build [^:]*\.o:' "$work/build/build.ninja" 2>/dev/null || echo '?') objects"
 /usr/bin/time -f "%e %U %S" -o "$work/time.txt" cmake --build "$work/build" -j"$jobs" \
   >"$work/build.log" 2>&1 || { tail -50 "$work/build.log" >&2; exit 1; }
 end=$(date +%s.%N)

@@ -10,18 +10,20 @@ bash deploy/install-deps.sh --build  # The test command adds the test-only packa
 # other never flips the setting and recompiles everything.
 werror_arg=()
 if [ "${CI:-}" = "true" ]; then werror_arg=(-DSPARSEVIEW_WERROR=ON); fi
-# Ninja for a new build directory (it starts a target's compiles before the targets it links are
-# linked, which keeps both cores busy); a directory configured earlier keeps its generator.
-generator_arg=()
-if [ ! -f build/CMakeCache.txt ] && command -v ninja >/dev/null; then generator_arg=(-G Ninja); fi
+# A new build directory: Ninja and clang-14 when installed (deploy/new_build_args.sh); one
+# configured earlier keeps its generator and compiler.
+source deploy/new_build_args.sh
+new_args=()
+if [ ! -f build/CMakeCache.txt ]; then sv_new_build_args new_args "$@"; fi
 mkdir -p build
-if ! cmake -S . -B build "${generator_arg[@]}" "${werror_arg[@]}" "$@" >build/configure.log 2>&1; then
+if ! cmake -S . -B build "${new_args[@]}" "${werror_arg[@]}" "$@" >build/configure.log 2>&1; then
   cat build/configure.log >&2
   echo "build: configure FAILED" >&2
   exit 1
 fi
 jobs=$(nproc 2>/dev/null || echo 2)
 werror=$(sed -n 's/^SPARSEVIEW_WERROR:BOOL=//p' build/CMakeCache.txt)
-echo "build: compiling with $jobs jobs into build/ ($( [ "$werror" = ON ] && echo 'warnings are errors' || echo 'warnings shown'))"
+compiler=$(sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' build/CMakeCache.txt)
+echo "build: compiling with $jobs jobs and $(basename "$compiler") into build/ ($( [ "$werror" = ON ] && echo 'warnings are errors' || echo 'warnings shown'))"
 cmake --build build -j"$jobs"
 echo "build: ok (build/bin/sparseview)"

@@ -26,6 +26,7 @@ packages=(
   libpng-dev libturbojpeg0-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format curl wrk ccache
+  clang-14 lld-14  # The compiler and linker of a new build directory (deploy/new_build_args.sh).
 )
 # Only the tests need these (tests/server/viewer_browser_test: the viewer in headless Chromium).
 test_packages=(chromium)
@@ -37,9 +38,9 @@ runtime_packages+=(libavcodec59 libavformat59 libavutil57 libswscale6)
 test_packages+=(yamllint nginx-light docker-compose prometheus)
 # The speed-against-error report's plot (bench/speed_vs_error.sh, issue 17; its ctest).
 test_packages+=(python3-matplotlib)
-# The sanitize and fuzz presets (CMakePresets.json, fuzz/): clang with its sanitizer and libFuzzer
+# The sanitize and fuzz presets (CMakePresets.json, fuzz/): clang's sanitizer and libFuzzer
 # runtimes.
-test_packages+=(clang-14 libclang-rt-14-dev)
+test_packages+=(libclang-rt-14-dev)
 
 if [ "${1:-}" = "--runtime" ]; then
   packages=("${runtime_packages[@]}")
