@@ -26,9 +26,8 @@ endfunction()
 # registered with CTest. Tests find real data through $SPARSEVIEW_DATA (default: the CMake cache
 # variable) and the CLI through $SPARSEVIEW_BIN (default: the built build/bin/sparseview).
 function(sv_add_test name)
-  # SERIAL_CASES <gtest filter>: ctest runs the cases it matches with no other test beside them
-  # (timing-sensitive checks); the program's other cases run in parallel as usual.
-  cmake_parse_arguments(ARG "" "TIMEOUT;SERIAL_CASES" "SOURCES;DEPS" ${ARGN})
+  # RUN_SERIAL: ctest runs these tests with no other test beside them (timing-sensitive checks).
+  cmake_parse_arguments(ARG "RUN_SERIAL" "TIMEOUT" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} sv_testing GTest::gtest GTest::gmock GTest::gtest_main sv_warnings
                         sv_test_code)
@@ -39,15 +38,14 @@ function(sv_add_test name)
   # CLI tests run the real executable: build it first. Its path and the data directory are
   # compiled into sv_testing (gtest_discover_tests cannot pass a list of environment variables).
   add_dependencies(${name} sparseview)
-  set(discover DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60)
-  if(ARG_SERIAL_CASES)
-    gtest_discover_tests(${name} ${discover} TEST_FILTER "${ARG_SERIAL_CASES}"
-      PROPERTIES TIMEOUT ${ARG_TIMEOUT} RUN_SERIAL TRUE)
-    gtest_discover_tests(${name} ${discover} TEST_FILTER "-${ARG_SERIAL_CASES}"
-      PROPERTIES TIMEOUT ${ARG_TIMEOUT})
-  else()
-    gtest_discover_tests(${name} ${discover} PROPERTIES TIMEOUT ${ARG_TIMEOUT})
+  set(serial FALSE)
+  if(ARG_RUN_SERIAL)
+    set(serial TRUE)
   endif()
+  gtest_discover_tests(${name}
+    DISCOVERY_MODE PRE_TEST
+    DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} RUN_SERIAL ${serial})
 endfunction()
 
 # sv_add_benchmark(<name> SOURCES ... [DEPS ...]) — a Google Benchmark binary in build/bin/.

@@ -17,11 +17,11 @@ sv_add_test(server_test
 
 # The browser viewer in headless Chromium against the real server, driven by playwright-core
 # (tests/js/viewer_test.mjs; deploy/install-deps.sh installs chromium and the npm packages); the
-# path's MP4 is decoded with FFmpeg (sv_movie). The frame rate of a drag (>= 15 fps) is measured
-# alone: other tests on the same two cores would take from it.
+# path's MP4 is decoded with FFmpeg (sv_movie). Run alone: one of them measures the frame rate
+# of a drag (>= 15 fps), which other tests on the same two cores would take from it.
 sv_add_test(server_viewer_browser_test
   SOURCES viewer_browser_test.cc
   DEPS sv_server_testing sv_movie
   TIMEOUT 180
-  SERIAL_CASES ViewerBrowser.DraggingKeepsFifteenInteractiveFramesPerSecond)
+  RUN_SERIAL)
 
