@@ -15,11 +15,14 @@ endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 # ccache when present (SPARSEVIEW_CCACHE=OFF to build without): paths are hashed relative to the
-# source tree, so a second checkout or a fresh clone at another path reuses the same cache.
+# source tree (a second checkout reuses the cache for non-unity builds; the unity sources name the
+# clone's absolute path, so there only the same directory hits). Depend mode takes the headers
+# from the compiler's -MD output instead of running the preprocessor first: a miss then costs
+# about 2% on top of the compile instead of 15-60% (a unity source preprocessed twice).
 option(SPARSEVIEW_CCACHE "Compile through ccache when it is installed" ON)
 find_program(SPARSEVIEW_CCACHE_PROGRAM ccache)
 if(SPARSEVIEW_CCACHE AND SPARSEVIEW_CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
-  set(sv_launcher env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} CCACHE_NOHASHDIR=true
+  set(sv_launcher env CCACHE_DEPEND=true CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} CCACHE_NOHASHDIR=true
       CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
       ${SPARSEVIEW_CCACHE_PROGRAM})
   set(CMAKE_C_COMPILER_LAUNCHER ${sv_launcher})
