@@ -43,7 +43,7 @@ set(SPARSEVIEW_DEBUG_INFO "-g1" CACHE STRING "Debug-info flag of RelWithDebInfo 
 add_compile_options($<$<CONFIG:RelWithDebInfo>:${SPARSEVIEW_DEBUG_INFO}>)
 # The test and corpus-replay programs' own code (assertions, fixtures' set-up) is not where their
 # time goes: the libraries they test keep the build type's optimization, the programs get -Og,
-# which compiles about a third faster than -O2 (code generation is most of a test file's cost).
+# which compiles about a quarter faster than -O2 (code generation is most of a test file's cost).
 set(SPARSEVIEW_TEST_OPT "-Og" CACHE STRING
     "Optimization flag of the test and fuzz-replay programs' own sources in optimized builds")
 

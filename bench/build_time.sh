@@ -3,8 +3,9 @@
 # fresh directory, configures and builds everything as deploy/build.sh does (Ninja and clang-14
 # when installed, unless the arguments or CC/CXX say otherwise: deploy/new_build_args.sh; all
 # cores) with ccache off, and prints the compiler, the core count, the load average before and
-# after, the wall time and the CPU time (user + sys over all processes). On a shared machine the wall time depends on the other load; the CPU time is the
-# comparable figure (on N idle cores the wall time is about CPU / N).
+# after, the wall time and the CPU time (user + sys over all processes). On a shared machine the
+# wall time depends on the other load; the CPU time is the comparable figure (on N idle cores the
+# wall time is about CPU / N).
 #   bench/build_time.sh [--keep] [extra CMake configure arguments]
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
