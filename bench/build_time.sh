@@ -24,7 +24,7 @@ sv_new_build_args new_args "$@"
 start=$(date +%s.%N)
 cmake -S "$work/src" -B "$work/build" "${new_args[@]}" -DSPARSEVIEW_CCACHE=OFF "$@" \
   >"$work/configure.log" 2>&1 || { cat "$work/configure.log" >&2; exit 1; }
-echo "build_time: $(sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' "$work/build/CMakeCache.txt")," \
+echo "build_time: $(sv_build_compiler "$work/build")," \
   "$(grep -c '^build [^:]*\.o:' "$work/build/build.ninja" 2>/dev/null || echo '?') objects"
 /usr/bin/time -f "%e %U %S" -o "$work/time.txt" cmake --build "$work/build" -j"$jobs" \
   >"$work/build.log" 2>&1 || { tail -50 "$work/build.log" >&2; exit 1; }

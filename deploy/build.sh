@@ -23,7 +23,7 @@ if ! cmake -S . -B build "${new_args[@]}" "${werror_arg[@]}" "$@" >build/configu
 fi
 jobs=$(nproc 2>/dev/null || echo 2)
 werror=$(sed -n 's/^SPARSEVIEW_WERROR:BOOL=//p' build/CMakeCache.txt)
-compiler=$(sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' build/CMakeCache.txt)
+compiler=$(sv_build_compiler build)
 echo "build: compiling with $jobs jobs and $(basename "$compiler") into build/ ($( [ "$werror" = ON ] && echo 'warnings are errors' || echo 'warnings shown'))"
 cmake --build build -j"$jobs"
 echo "build: ok (build/bin/sparseview)"

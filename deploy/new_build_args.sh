@@ -17,3 +17,9 @@ sv_new_build_args() {
     sv_args_out+=(-DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14)
   fi
 }
+
+# The C++ compiler a configured build directory uses (from its CMakeCache.txt).
+#   sv_build_compiler BUILD_DIR
+sv_build_compiler() {
+  sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' "$1/CMakeCache.txt"
+}
