@@ -36,9 +36,9 @@ endif()
 # or type info), which is cheaper to generate and link than full -g.
 option(SPARSEVIEW_UNITY "Unity build (fewer, larger translation units)" ON)
 set(CMAKE_UNITY_BUILD ${SPARSEVIEW_UNITY})
-# Sources per unity translation unit: 16 puts every target in one (the largest, server/http, has
-# 16 files), so each parses its headers and generates CLI11's inline code once.
-set(CMAKE_UNITY_BUILD_BATCH_SIZE 16)
+# Sources per unity translation unit: 24 puts every target in one (the largest, server/http, has
+# 18 files), so each parses its headers and generates CLI11's inline code once.
+set(CMAKE_UNITY_BUILD_BATCH_SIZE 24)
 set(SPARSEVIEW_DEBUG_INFO "-g1" CACHE STRING "Debug-info flag of RelWithDebInfo builds (-g for full)")
 add_compile_options($<$<CONFIG:RelWithDebInfo>:${SPARSEVIEW_DEBUG_INFO}>)
 # The test and corpus-replay programs' own code (assertions, fixtures' set-up) is not where their

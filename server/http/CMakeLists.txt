@@ -4,7 +4,7 @@ find_package(Boost 1.74 REQUIRED)
 sv_add_library(sv_http
   SOURCES message.cc log.cc metrics.cc tar_reader.cc work_queue.cc engine.cc scene_store.cc
           service.cc http_server.cc serve.cc handler_support.cc view_handlers.cc
-          jobs.cc service_jobs.cc service_seeds.cc render_cache.cc
+          jobs.cc service_jobs.cc service_seeds.cc service_scenes.cc service_render.cc render_cache.cc
   DEPS sv_scene sv_util nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE_DEPS Boost::headers)
 # The engine (core/pipeline) is called from engine.cc only.
