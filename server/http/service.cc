@@ -4,6 +4,7 @@
 #include <set>
 
 #include "core/util/error.h"
+#include "core/util/strings.h"
 #include "server/http/handler_support.h"
 #include "server/http/log.h"
 #include "server/viewer/viewer_page.h"
@@ -48,9 +49,7 @@ std::string MediaType(std::string_view content_type) {
   std::string t(content_type.substr(0, content_type.find(';')));
   while (!t.empty() && t.back() == ' ')
     t.pop_back();
-  for (char& c : t)
-    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return t;
+  return AsciiLower(std::move(t));
 }
 
 // A photo body (image/*) on a route that takes JSON or a photo (POST .../seeds).

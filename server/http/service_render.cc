@@ -11,12 +11,6 @@
 namespace sv::server {
 using nlohmann::json;
 
-namespace {
-
-using Clock = HandlerClock;
-
-}  // namespace
-
 RenderOptions ParseRenderOptions(const json& body) {
   RenderOptions o;
   if (auto it = body.find("format"); it != body.end()) {
@@ -104,7 +98,7 @@ void Service::Compute(const Request& req, const std::string& name, bool render,
     options = ParseRenderOptions(*body);
     // A render is a pure function of the scene version, the request and the renderer: answer a
     // known one without a render worker (render_cache.h).
-    const auto t0 = Clock::now();
+    const auto t0 = HandlerClock::now();
     etag = RenderEntityTag(name, v->version_id(), engine_.RendererIdentity(), *body);
     if (IfNoneMatchMatches(req.Header("if-none-match"), etag)) {
       render_cache_.CountNotModified();
@@ -172,11 +166,11 @@ void Service::Compute(const Request& req, const std::string& name, bool render,
 
 void Service::RunOnRenderQueue(const SceneSnapshot& v, const std::string& name, SceneWork work,
                                std::function<void(Response)> done) {
-  const auto queued = Clock::now();
+  const auto queued = HandlerClock::now();
   const bool ok = render_queue_.TrySubmit(
       [this, v, name, work = std::move(work), done = std::move(done), queued](WorkerState* worker) {
         const double queue_ms = MsSince(queued);
-        const auto t0 = Clock::now();
+        const auto t0 = HandlerClock::now();
         Response r;
         StageTimes timing = {{"queue", queue_ms}};
         try {

@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "core/util/fs.h"
+#include "core/util/strings.h"
 #include "server/http/handler_support.h"
 #include "server/http/jobs.h"
 #include "server/http/log.h"
@@ -15,12 +16,8 @@ using nlohmann::json;
 
 namespace {
 
-using Clock = HandlerClock;
-
 std::string ImageContentType(const std::string& file) {
-  std::string ext = fs::path(file).extension().string();
-  for (char& c : ext)
-    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const std::string ext = AsciiLower(fs::path(file).extension().string());
   if (ext == ".png") return "image/png";
   if (ext == ".jpg" || ext == ".jpeg") return "image/jpeg";
   if (ext == ".pgm") return "image/x-portable-graymap";
@@ -173,10 +170,10 @@ void Service::PutScene(const Request& req, std::shared_ptr<TempFile> upload,
                        const std::string& name, std::function<void(Response)> done) {
   auto spooled = upload ? std::move(upload) : std::make_shared<TempFile>();
   auto body = std::make_shared<std::string>(req.body_file.empty() ? req.body : std::string());
-  const auto queued = Clock::now();
+  const auto queued = HandlerClock::now();
   const bool ok = upload_queue_.TrySubmit([this, name, spooled, body, done, queued](WorkerState*) {
     Response r;
-    const auto t0 = Clock::now();
+    const auto t0 = HandlerClock::now();
     try {
       std::unique_ptr<std::istream> in;
       if (!spooled->path.empty()) {
