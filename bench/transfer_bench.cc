@@ -101,7 +101,7 @@ void BM_SceneLoad(benchmark::State& state) {
   Problem p = MakeProblem(static_cast<int>(state.range(0)), 2, 0.2);
   for (auto _ : state) {
     sv::SceneGeometry g = sv::ComputeSceneGeometry(p.scene);
-    benchmark::DoNotOptimize(g.pairs.data());
+    benchmark::DoNotOptimize(g.pair_keys().data());
   }
 }
 BENCHMARK(BM_SceneLoad)->Arg(700)->Arg(5000)->Unit(benchmark::kMillisecond);

@@ -97,6 +97,30 @@ def scene_json(scene_dir):
         d = json.loads(json.dumps(small))
         d["views"][0][key] = value
         c.add(name + ".json", compact(d))
+    # Texts that ParseSceneText splits at the "views" array, or must not: the split and the whole
+    # parse have to agree on every one (the target aborts where they differ).
+    for name, text in split_variants(compact(small)).items():
+        c.add(name + ".json", text)
+
+
+def split_variants(text):
+    text = text.decode()
+    views_at = text.index('"views":') + len('"views":')
+    body = text[views_at:]
+    return {
+        "split_trailing_comma": text[:-2] + ",]}",
+        "split_leading_comma": text[:views_at] + "[," + body[1:],
+        "split_double_comma": text.replace("},{", "},,{", 1),
+        "split_two_views_keys": text[:-1] + ',"views":[]}',
+        "split_escaped_key": text.replace('"views"', '"vi\\u0065ws"'),
+        "split_views_in_string": text.replace('"name":"two"', '"name":"\\"views\\":[[["'),
+        "split_spaces": text.replace("[{", "[ \n {").replace("},{", "} ,\t{").replace("}]}", "} ] }"),
+        "split_number_view": text[:views_at] + "[7," + body[1:],
+        "split_trailing_text": text + " x",
+        "split_second_object": text + '{"views":[]}',
+        "split_unclosed_string": text[:-4] + '"',
+        "split_view_overflow": text.replace('"x":1,', '"x":1e999,', 1),
+    }
 
 
 SMALL_SEEDS = {"width": 64, "height": 48, "seeds": [

@@ -26,7 +26,8 @@ struct InfoArgs {
 
 nlohmann::json Residuals(const SceneGeometry& g, int worst) {
   nlohmann::json pairs = nlohmann::json::array();
-  for (const PairGeometry& p : g.pairs) {
+  for (const PairGeometry* pp : g.Pairs()) {
+    const PairGeometry& p = *pp;
     nlohmann::json e = {{"views", {p.view_a, p.view_b}},
                         {"shared_points", p.points.size()},
                         {"has_fundamental", p.has_fundamental}};
@@ -52,7 +53,7 @@ nlohmann::json Residuals(const SceneGeometry& g, int worst) {
     }
     pairs.push_back(std::move(e));
   }
-  return {{"pairs", pairs}, {"warnings", g.warnings}, {"compute_ms", g.compute_ms}};
+  return {{"pairs", pairs}, {"warnings", g.Warnings()}, {"compute_ms", g.compute_ms}};
 }
 
 void PrintResiduals(const nlohmann::json& r) {
@@ -103,9 +104,10 @@ nlohmann::json Summary(const Scene& scene) {
   }
   s["points"] = {{"total", seen_in.size()}, {"by_views_seen", by_count}};
   nlohmann::json pairs = nlohmann::json::array();
+  const std::vector<int> shared = scene.SharedPointCounts();
   for (size_t i = 0; i < scene.views.size(); ++i)
     for (size_t j = i + 1; j < scene.views.size(); ++j)
-      pairs.push_back({{"views", {i, j}}, {"shared_points", scene.SharedPoints(i, j).size()}});
+      pairs.push_back({{"views", {i, j}}, {"shared_points", shared[i * scene.views.size() + j]}});
   s["pairs"] = pairs;
   return s;
 }

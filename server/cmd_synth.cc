@@ -25,6 +25,7 @@ struct SynthArgs {
   double focal = synth::kDefaultFocalPx;
   bool vgg = false;
   bool tjunctions = false;
+  int surface_points = 0;
 };
 
 void RunSynth(const SynthArgs& a) {
@@ -36,6 +37,7 @@ void RunSynth(const SynthArgs& a) {
   o.view.noise_sigma_px = a.noise;
   o.view.seed = a.seed;
   o.mark_tjunctions = a.tjunctions;
+  o.surface_points = a.surface_points;
   if (a.tjunctions && a.vgg)
     throw InputError(
         "--tjunctions: the VGG layout has no place for T-junction marks; use one of "
@@ -120,6 +122,10 @@ void AddSynthCommand(CLI::App& app) {
   cmd->add_flag("--tjunctions", args->tjunctions,
                 "Mark T-junctions where an edge disappears behind another (as the paper's operator "
                 "does), so that renders do not stretch occluders over the surface behind them");
+  cmd->add_option("--surface-points", args->surface_points,
+                  "Add this many points on the facets (uniform by area, seeded by --seed): "
+                  "scenes with many points, e.g. for load benchmarks")
+      ->capture_default_str();
   cmd->add_flag("--vgg", args->vgg,
                 "Write the Oxford VGG multi-view layout (images/, 2D/, 3D/) instead of a scene");
   cmd->callback([args] { RunSynth(*args); });

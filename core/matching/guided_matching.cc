@@ -250,7 +250,11 @@ std::optional<Eigen::Vector2d> PredictFromThirdView(const Scene& scene,
 DensifyReport DensifyScene(Scene* scene, const std::vector<std::vector<ViewPoint>>& unmatched,
                            const GuidedMatchingOptions& options) {
   const auto start = SteadyClock::now();
-  const SceneGeometry geometry = ComputeSceneGeometry(*scene);
+  // Lazy: only the pairs among the views taking part are fitted (and the third views' pairs
+  // with them that a prediction asks for).
+  SceneGeometryOptions geometry_options;
+  geometry_options.eager = false;
+  const SceneGeometry geometry = ComputeSceneGeometry(*scene, geometry_options);
   DensifyReport report;
   const size_t n = scene->views.size();
   std::vector<cv::Mat> grey(n);
@@ -280,9 +284,10 @@ DensifyReport DensifyScene(Scene* scene, const std::vector<std::vector<ViewPoint
     return options.views.empty() ||
            std::find(options.views.begin(), options.views.end(), v) != options.views.end();
   };
-  for (const PairGeometry& pair : geometry.pairs) {
+  for (const PairKey& key : geometry.pair_keys()) {
+    if (!taking_part(key.view_a) || !taking_part(key.view_b)) continue;
+    const PairGeometry& pair = *geometry.FindPair(key.view_a, key.view_b);
     if (!pair.has_fundamental || pair.degenerate) continue;
-    if (!taking_part(pair.view_a) || !taking_part(pair.view_b)) continue;
     for (const auto& direction :
          {std::pair{pair.view_a, pair.view_b}, {pair.view_b, pair.view_a}}) {
       // Plain variables, not a structured binding: the lambdas below use them, and clang before
@@ -354,11 +359,12 @@ DensifyReport DensifyScene(Scene* scene, const std::vector<std::vector<ViewPoint
           }
         found.push_back(c);
       };
-      // A tracked point that some pair calls an outlier is no single scene point (a T-junction's
-      // marks, a mismatch): nothing to look for.
+      // A tracked point that some pair of taking-part views calls an outlier is no single scene
+      // point (a T-junction's marks, a mismatch): nothing to look for. (Views outside the set take
+      // no part: one of them may be the view a render is compared with.)
       const auto consistent = [&](PointId id) {
         for (int c = 0; c < int(n); ++c) {
-          if (c == from) continue;
+          if (c == from || !taking_part(c)) continue;
           const PairGeometry* pc = geometry.FindPair(from, c);
           const auto j = pc ? pc->Find(id) : std::nullopt;
           if (j && pc->has_fundamental && !pc->points[*j].inlier) return false;

@@ -287,7 +287,10 @@ std::shared_ptr<const SceneSubset> SceneSubsetCache::Get(const Scene& scene,
   const matching::DensifyReport report = matching::DensifyScene(&sub->scene, unmatched, mo);
   sub->observations_added = report.observations_added;
   sub->points_added = report.points_added;
-  sub->geometry = ComputeSceneGeometry(sub->scene, options_.geometry);
+  // Lazy: the subset's requests use the pairs among its views only.
+  SceneGeometryOptions geometry_options = options_.geometry;
+  geometry_options.eager = false;
+  sub->geometry = ComputeSceneGeometry(sub->scene, geometry_options);
   sub->meshes = std::make_shared<SourceMeshCache>(options_);
   sub->build_ms = MsBetween(t0, SteadyClock::now());
   cache_.push_back(sub);
@@ -309,10 +312,10 @@ std::size_t SceneSubsetCache::Bytes() const {
     for (const SceneView& v : s->scene.views)
       bytes += sizeof(SceneView) + v.points.size() * sizeof(ViewPoint) +
                v.edges.size() * sizeof(ViewEdge);
-    for (const PairGeometry& p : s->geometry.pairs)
-      bytes += sizeof(PairGeometry) + p.points.size() * sizeof(PairPoint) +
-               p.X.size() * sizeof(Eigen::Vector4d) +
-               p.X_covariance.size() * sizeof(Eigen::Matrix4d);
+    for (const PairGeometry* p : s->geometry.FittedPairs())
+      bytes += sizeof(PairGeometry) + p->points.size() * sizeof(PairPoint) +
+               p->X.size() * sizeof(Eigen::Vector4d) +
+               p->X_covariance.size() * sizeof(Eigen::Matrix4d);
   }
   return bytes;
 }

@@ -7,8 +7,7 @@
 namespace sv::render {
 namespace {
 
-SourceTexture UploadOne(const GlContextInfo& info, const cv::Mat& image, size_t index,
-                        const TextureUploadOptions& options) {
+void CheckImage(const GlContextInfo& info, const cv::Mat& image, size_t index) {
   const std::string what = "source image " + std::to_string(index);
   if (image.empty()) throw InputError(what + " is empty (not decoded?)");
   if (image.depth() != CV_8U || image.channels() < 1 || image.channels() > 4 ||
@@ -21,6 +20,12 @@ SourceTexture UploadOne(const GlContextInfo& info, const cv::Mat& image, size_t 
                      "; this GL (" + info.renderer + ") accepts at most " +
                      std::to_string(info.max_texture_size) + " pixels a side");
   }
+}
+
+SourceTexture UploadOne(const GlContextInfo& info, const cv::Mat& image, size_t index,
+                        const TextureUploadOptions& options) {
+  const std::string what = "source image " + std::to_string(index);
+  CheckImage(info, image, index);
   const GlApi& gl = CurrentGl();
   SourceTexture t;
   t.width = image.cols;
@@ -98,6 +103,22 @@ std::shared_ptr<const SceneTextures> SceneTextures::Upload(std::shared_ptr<GlSha
   return Upload(std::move(group), images, options);
 }
 
+std::shared_ptr<const SceneTextures> SceneTextures::OnFirstUse(
+    std::shared_ptr<GlShareGroup> group, const Scene& scene, const TextureUploadOptions& options) {
+  std::shared_ptr<SceneTextures> result(new SceneTextures());
+  result->group_ = std::move(group);
+  result->options_ = options;
+  const size_t n = scene.views.size();
+  for (size_t i = 0; i < n; ++i) {
+    CheckImage(result->group_->info(), scene.views[i].pixels, i);
+    result->pending_.push_back(scene.views[i].pixels);
+  }
+  result->views_.resize(n);
+  result->once_ = std::make_unique<std::once_flag[]>(n);
+  result->ready_ = std::make_unique<std::atomic<bool>[]>(n);
+  return result;
+}
+
 SceneTextures::~SceneTextures() {
   if (!group_ || views_.empty()) return;
   try {
@@ -114,14 +135,32 @@ const SourceTexture& SceneTextures::view(int view) const {
     throw InputError("source view " + std::to_string(view) + " has no texture; the scene has " +
                      std::to_string(views_.size()) + " views");
   }
-  return views_[static_cast<size_t>(view)];
+  const size_t i = static_cast<size_t>(view);
+  if (!once_) return views_[i];
+  std::call_once(once_[i], [&] {
+    group_->WithResourceContext([&] {
+      // Written once, here, before call_once lets any reader through.
+      views_[i] = UploadOne(group_->info(), pending_[i], i, options_);
+      CurrentGl().Finish();
+    });
+    pending_[i].release();
+    ready_[i].store(true, std::memory_order_release);
+  });
+  return views_[i];
 }
 
 size_t SceneTextures::gl_bytes() const {
   size_t total = 0;
-  for (const SourceTexture& v : views_)
-    total += v.gl_bytes;
+  for (size_t i = 0; i < views_.size(); ++i)
+    if (!ready_ || ready_[i].load(std::memory_order_acquire)) total += views_[i].gl_bytes;
   return total;
+}
+
+int SceneTextures::uploaded() const {
+  int n = 0;
+  for (size_t i = 0; i < views_.size(); ++i)
+    n += !ready_ || ready_[i].load(std::memory_order_acquire);
+  return n;
 }
 
 }  // namespace sv::render

@@ -63,6 +63,9 @@ struct Scene {
   size_t NumScenePoints() const;
   // Ids seen in both views i and j, ascending.
   std::vector<PointId> SharedPoints(size_t i, size_t j) const;
+  // How many ids each pair of views shares: element i * n + j (i < j; n views), all pairs in one
+  // pass over the points (a scene summary lists every pair).
+  std::vector<int> SharedPointCounts() const;
 };
 
 }  // namespace sv

@@ -1,15 +1,21 @@
 #include "core/scene/scene_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <limits>
+#include <optional>
 #include <set>
 #include <sstream>
+#include <string_view>
+#include <vector>
 
 #include "core/codec/image_file.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
 #include "core/util/json_text.h"
+#include "core/util/parallel.h"
 
 namespace sv {
 namespace {
@@ -302,8 +308,12 @@ bool JpegLooksComplete(const std::string& bytes) {
   return false;
 }
 
-Scene ParseSceneJson(const json& doc, const std::string& source) {
-  const Where w{source, ""};
+namespace {
+
+// The top-level fields of a scene (format, version, name, extra fields) and the check that
+// "views" is an array of at least two (`num_views` of them: the split load below parses them
+// apart); the views themselves are the caller's.
+Scene ParseSceneRoot(const json& doc, const Where& w, std::optional<size_t> num_views) {
   if (!doc.is_object()) w.Fail("expected a JSON object at the top level, got " + Describe(doc));
   if (auto it = doc.find("format"); it != doc.end()) {
     if (!it->is_string() || it->get<std::string>() != kSceneFormatName)
@@ -317,11 +327,170 @@ Scene ParseSceneJson(const json& doc, const std::string& source) {
   scene.name = RequireString(Require(doc, "name", w), w["name"]);
   const json& jviews = Require(doc, "views", w);
   if (!jviews.is_array()) w["views"].Fail("expected an array of views, got " + Describe(jviews));
-  if (jviews.size() < 2)
-    w["views"].Fail("a scene needs at least two views, got " + std::to_string(jviews.size()));
+  const size_t n = num_views.value_or(jviews.size());
+  if (n < 2) w["views"].Fail("a scene needs at least two views, got " + std::to_string(n));
+  scene.extra = ExtraFields(doc, {"format", "version", "name", "views"});
+  return scene;
+}
+
+// scene.json split by one scan of its text: the elements of the top-level "views" array, and
+// the text with that array emptied. A large scene's views are then parsed on a few threads (a
+// 50-view scene of 10,000 points is a 22 MB text, 0.4 s for one thread to parse). False when the
+// text is not plainly shaped so (not an object; no "views" array, or two; an unterminated
+// string; unbalanced or too deeply nested brackets): the caller parses it whole, which says what
+// is wrong.
+struct SplitSceneText {
+  std::string root;
+  std::vector<std::string_view> views;
+};
+
+bool SplitViews(std::string_view text, SplitSceneText* out) {
+  constexpr size_t kNone = std::string_view::npos;
+  auto space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
+  size_t first = 0;
+  while (first < text.size() && space(text[first]))
+    ++first;
+  if (first == text.size() || text[first] != '{') return false;
+  int depth = 0, arrays = 0;
+  bool in_string = false, in_views = false, expect_value = false, after_comma = false;
+  size_t string_start = 0, open = kNone, close = kNone, element = kNone;
+  std::string_view last_string, key;
+  auto end_element = [&](size_t i) {
+    if (element == kNone) return;
+    size_t e = i;
+    while (e > element && space(text[e - 1]))
+      --e;
+    out->views.push_back(text.substr(element, e - element));
+    element = kNone;
+  };
+  for (size_t i = first; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') {
+        ++i;
+      } else if (c == '"') {
+        in_string = false;
+        if (depth == 1) last_string = text.substr(string_start + 1, i - string_start - 1);
+      }
+      continue;
+    }
+    if (space(c)) continue;
+    if (depth == 2 && in_views && element == kNone && c != ',' && c != ']') element = i;
+    const bool value_start = expect_value && depth == 1;
+    if (value_start) expect_value = false;
+    switch (c) {
+      case '"':
+        in_string = true;
+        string_start = i;
+        break;
+      case ':':
+        if (depth == 1) {
+          key = last_string;
+          expect_value = true;
+        }
+        break;
+      case ',':
+        if (depth == 2 && in_views) {
+          if (element == kNone) return false;  // "[," or ",,": a syntax error.
+          end_element(i);
+          after_comma = true;
+        }
+        break;
+      case '[':
+      case '{':
+        if (depth >= kMaxJsonDepth) return false;
+        if (value_start && c == '[' && key == "views") {
+          if (++arrays > 1) return false;
+          in_views = true;
+          open = i;
+        }
+        ++depth;
+        break;
+      case ']':
+      case '}':
+        if (depth == 0) return false;
+        --depth;
+        if (depth == 1 && in_views) {
+          if (c != ']' || (element == kNone && after_comma)) return false;  // "},]"
+          end_element(i);
+          in_views = false;
+          close = i;
+        }
+        break;
+      default:
+        break;
+    }
+  }
+  if (in_string || depth != 0 || arrays != 1) return false;
+  out->root.reserve(open + 1 + text.size() - close);
+  out->root.append(text.substr(0, open + 1));
+  out->root.append(text.substr(close));
+  return true;
+}
+
+}  // namespace
+
+Scene ParseSceneJson(const json& doc, const std::string& source) {
+  const Where w{source, ""};
+  Scene scene = ParseSceneRoot(doc, w, std::nullopt);
+  const json& jviews = doc["views"];
   for (size_t i = 0; i < jviews.size(); ++i)
     scene.views.push_back(ParseView(jviews[i], w["views"][i]));
-  scene.extra = ExtraFields(doc, {"format", "version", "name", "views"});
+  return scene;
+}
+
+Scene ParseSceneText(std::string_view text, const std::string& source) {
+  auto parse_whole = [&] {
+    json doc;
+    try {
+      doc = ParseJsonText(text);
+    } catch (const json::exception& e) {  // Syntax errors and number overflow (1e999).
+      throw InputError(source + ": not valid JSON: " + e.what());
+    }
+    return ParseSceneJson(doc, source);
+  };
+  // The views parsed apart on a few threads when the text splits; any JSON error in a part and
+  // the whole text is parsed again, so that the message is the one a whole parse gives (its line
+  // and column). Validation errors are those of ParseSceneJson, in its order.
+  Scene scene;
+  SplitSceneText split;
+  bool whole = !SplitViews(text, &split);
+  if (!whole) {
+    json root;
+    try {
+      root = json::parse(split.root);
+    } catch (const json::exception&) {
+      whole = true;
+    }
+    if (!whole) {
+      const Where w{source, ""};
+      scene = ParseSceneRoot(root, w, split.views.size());
+      const int n = static_cast<int>(split.views.size());
+      scene.views.resize(size_t(n));
+      const size_t count = split.views.size();
+      std::vector<char> bad_json(count, 0);
+      std::vector<std::exception_ptr> failed(count);
+      ParallelFor(n, [&](int i) {
+        json jv;
+        try {
+          jv = json::parse(split.views[size_t(i)]);
+        } catch (const json::exception&) {
+          bad_json[size_t(i)] = 1;
+          return;
+        }
+        try {
+          scene.views[size_t(i)] = ParseView(jv, w["views"][size_t(i)]);
+        } catch (...) {
+          failed[size_t(i)] = std::current_exception();
+        }
+      });
+      whole = std::find(bad_json.begin(), bad_json.end(), 1) != bad_json.end();
+      if (!whole)
+        for (const std::exception_ptr& e : failed)
+          if (e) std::rethrow_exception(e);
+    }
+  }
+  if (whole) scene = parse_whole();
   return scene;
 }
 
@@ -339,16 +508,14 @@ Scene LoadScene(const std::filesystem::path& dir, const LoadSceneOptions& option
   if (!std::filesystem::is_regular_file(file, ec))
     throw InputError(file.string() + ": not a regular file");
   const std::string text = ReadFile(file);
-  json doc;
-  try {
-    doc = ParseJsonText(text);
-  } catch (const json::exception& e) {  // Syntax errors and number overflow (1e999).
-    throw InputError(file.string() + ": not valid JSON: " + e.what());
-  }
-  Scene scene = ParseSceneJson(doc, file.string());
+  const std::string source = file.string();
+  Scene scene = ParseSceneText(text, source);
   scene.dir = dir;
-  for (size_t i = 0; i < scene.views.size(); ++i)
-    LoadViewImage(scene.views[i], i, dir, file.string(), options);
+  // Views are independent: read and decoded on a few threads; a failure reports the lowest
+  // failing view, as a serial loop would.
+  ParallelFor(static_cast<int>(scene.views.size()), [&](int i) {
+    LoadViewImage(scene.views[size_t(i)], size_t(i), dir, source, options);
+  });
   return scene;
 }
 

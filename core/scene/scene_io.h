@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 
 #include "core/scene/scene.h"
 
@@ -23,6 +24,11 @@ Scene LoadScene(const std::filesystem::path& dir, const LoadSceneOptions& option
 // Parses and validates an already-read scene.json document; `source` names it in messages.
 // Does not touch images.
 Scene ParseSceneJson(const nlohmann::json& doc, const std::string& source);
+
+// Parses and validates scene.json's text (LoadScene's first step; images untouched): the same
+// scene, or the same InputError, as ParseSceneJson of ParseJsonText(text) (a JSON error reads
+// "SOURCE: not valid JSON: ..."), with a large scene's views parsed on a few threads.
+Scene ParseSceneText(std::string_view text, const std::string& source);
 
 // Serializes a scene to its scene.json document (pixels are not included).
 nlohmann::json SceneToJson(const Scene& scene);

@@ -83,6 +83,10 @@ void ValidateOptions(const SynthOptions& o) {
               " deg (accepted: finite numbers, radius > 0)",
           "path");
   }
+  Check(o.surface_points >= 0 && o.surface_points <= 1000000,
+        "surface-points: " + std::to_string(o.surface_points) +
+            " points requested (accepted: 0 to 1000000)",
+        "surface_points");
   for (size_t i = 0; i < o.cameras.size(); ++i)
     check_size(o.cameras[i].width, o.cameras[i].height, "cameras[" + std::to_string(i) + "]");
   for (size_t i = 0; i < o.novel.size(); ++i)
@@ -187,7 +191,9 @@ GroundTruthView MakeGroundTruthView(const World& world, const PinholeCamera& cam
 
 SynthScene Synthesize(const SynthOptions& options) {
   ValidateOptions(options);
-  return Synthesize(MakeWorld(options.preset), options);
+  World world = MakeWorld(options.preset);
+  AddSurfacePoints(&world, options.surface_points, options.view.seed);
+  return Synthesize(world, options);
 }
 
 SynthScene Synthesize(const World& world, const SynthOptions& options) {
@@ -320,6 +326,7 @@ json GroundTruthToJson(const SynthScene& s) {
   j["preset"] = s.world.name;
   j["seed"] = s.options.view.seed;
   j["noise_sigma_px"] = s.options.view.noise_sigma_px;
+  j["surface_points"] = s.options.surface_points;
   j["pixel_convention"] = "x right, y down, centre of the top-left pixel at (0, 0)";
   j["world_frame"] = "metres, z up, ground at z = 0";
   json points = json::array();

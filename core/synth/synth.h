@@ -66,6 +66,8 @@ struct SynthOptions {
   bool render = true;               // false: points and edges only (no images; not writable).
   // ToScene (and so WriteSynthScene) adds T-junction marks (tjunctions.h), as an operator would.
   bool mark_tjunctions = false;
+  // Points added on the facets (AddSurfacePoints, seeded by view.seed): 0 to 1,000,000.
+  int surface_points = 0;
 };
 
 struct SynthScene {

@@ -6,6 +6,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "core/synth/random.h"
 #include "core/util/error.h"
 
 namespace sv::synth {
@@ -477,6 +478,47 @@ World MakeWorld(Preset preset) {
       break;
   }
   return wb.Finish();
+}
+
+void AddSurfacePoints(World* world, int count, std::uint64_t seed) {
+  // Every facet as a fan of triangles about its first corner, drawn by area.
+  struct Piece {
+    int facet;
+    Eigen::Vector3d a, b, c;
+  };
+  std::vector<Piece> pieces;
+  std::vector<double> cumulative;
+  double total = 0.0;
+  for (size_t f = 0; f < world->facets.size(); ++f) {
+    const std::vector<int>& c = world->facets[f].corners;
+    for (size_t i = 1; i + 1 < c.size(); ++i) {
+      Piece p{static_cast<int>(f), world->points[size_t(c[0])], world->points[size_t(c[i])],
+              world->points[size_t(c[i + 1])]};
+      total += 0.5 * (p.b - p.a).cross(p.c - p.a).norm();
+      pieces.push_back(p);
+      cumulative.push_back(total);
+    }
+  }
+  if (pieces.empty() || count <= 0) return;
+  HashRng rng(HashCombine(seed, HashName("surface-points")));
+  for (int k = 0; k < count; ++k) {
+    const double r = rng.Uniform() * total;
+    const size_t i = std::min(
+        pieces.size() - 1,
+        size_t(std::upper_bound(cumulative.begin(), cumulative.end(), r) - cumulative.begin()));
+    // Uniform in the triangle; kept off its sides by a hair so that no point lies on an edge.
+    double u = rng.Uniform(), v = rng.Uniform();
+    if (u + v > 1.0) {
+      u = 1.0 - u;
+      v = 1.0 - v;
+    }
+    u = 1e-3 + (1.0 - 3e-3) * u;
+    v = 1e-3 + (1.0 - 3e-3) * v;
+    const Piece& p = pieces[i];
+    world->points.push_back(p.a + u * (p.b - p.a) + v * (p.c - p.a));
+    world->point_labels.push_back(world->facets[size_t(p.facet)].name + "/surface[" +
+                                  std::to_string(k) + "]");
+  }
 }
 
 }  // namespace sv::synth

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -89,6 +90,11 @@ const char* PresetName(Preset preset);
 Preset ParsePreset(const std::string& name);
 
 World MakeWorld(Preset preset);
+
+// Adds `count` points on the facets' surfaces (uniform over their total area, deterministic for a
+// seed; label "FACET/surface[k]"): the texture corners a detector finds inside facets, for scenes
+// with many points (scene-load benchmarks). They join no edge.
+void AddSurfacePoints(World* world, int count, std::uint64_t seed);
 
 // Builds worlds: points are deduplicated by exact coordinates, so facets that share a corner
 // share its id. Facets are checked (planar to 1e-9 m, strictly convex, at least three corners)

@@ -2,9 +2,11 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <mutex>
 #include <numeric>
 #include <span>
 #include <utility>
@@ -50,13 +52,14 @@ void RestoreIdOrder(PairGeometry* pg) {
 
 // The pair's geometry from its points, the first n of them detected (the estimation uses those),
 // the others guided (they join the final reconstruction only).
-void FitPair(const SceneView& va, const SceneView& vb, size_t n, const SceneGeometryOptions& opt,
-             PairGeometry* pg, std::vector<std::string>* warnings) {
+void FitPair(const std::vector<ViewPoint>& va, const std::vector<ViewPoint>& vb, size_t n,
+             const SceneGeometryOptions& opt, PairGeometry* pg,
+             std::vector<std::string>* warnings) {
   const size_t n_all = pg->points.size();
   std::vector<Eigen::Vector2d> xa(n_all), xb(n_all);
   for (size_t i = 0; i < n_all; ++i) {
-    xa[i] = {va.points[pg->points[i].index_a].x, va.points[pg->points[i].index_a].y};
-    xb[i] = {vb.points[pg->points[i].index_b].x, vb.points[pg->points[i].index_b].y};
+    xa[i] = {va[pg->points[i].index_a].x, va[pg->points[i].index_a].y};
+    xb[i] = {vb[pg->points[i].index_b].x, vb[pg->points[i].index_b].y};
   }
   if (n < static_cast<size_t>(opt.min_shared_points)) return;
   const std::span<const Eigen::Vector2d> xa_est(xa.data(), n), xb_est(xb.data(), n);
@@ -205,30 +208,107 @@ void FitPair(const SceneView& va, const SceneView& vb, size_t n, const SceneGeom
   }
 }
 
-void ComputePair(const Scene& scene, const std::vector<ViewFrame>& frames,
-                 const SceneGeometryOptions& opt, PairGeometry* pg,
-                 std::vector<std::string>* warnings) {
-  const SceneView& va = scene.views[pg->view_a];
-  const SceneView& vb = scene.views[pg->view_b];
-  for (int i = 0; i < static_cast<int>(va.points.size()); ++i) {
-    const auto j = frames[pg->view_b].Find(va.points[i].id);
-    if (j) pg->points.push_back({va.points[i].id, i, *j, {}, 0.0, false});
+// (id, index into the view's points), ascending id: the pairs' shared points by merging.
+using IdIndex = std::vector<std::pair<PointId, int>>;
+
+void ComputePair(const std::vector<ViewPoint>& va, const std::vector<ViewPoint>& vb,
+                 const IdIndex& ia, const IdIndex& ib, const SceneGeometryOptions& opt,
+                 PairGeometry* pg, std::vector<std::string>* warnings) {
+  for (size_t i = 0, j = 0; i < ia.size() && j < ib.size();) {
+    if (ia[i].first < ib[j].first) {
+      ++i;
+    } else if (ib[j].first < ia[i].first) {
+      ++j;
+    } else {
+      pg->points.push_back({ia[i].first, ia[i].second, ib[j].second, {}, 0.0, false});
+      ++i;
+      ++j;
+    }
   }
-  std::sort(pg->points.begin(), pg->points.end(),
-            [](const PairPoint& x, const PairPoint& y) { return x.id < y.id; });
   // Observations found by guided matching (ViewPoint::guided) lie on the epipolar lines of the F
   // that placed them: they would only pull the fit towards itself and shrink the noise estimate
   // (which then calls detected points outliers). The geometry is estimated on the other points
   // (listed first below); guided ones join the final reconstruction only.
-  const auto detected_end =
-      std::stable_partition(pg->points.begin(), pg->points.end(), [&](const PairPoint& p) {
-        return !va.points[p.index_a].guided && !vb.points[p.index_b].guided;
-      });
+  const auto detected_end = std::stable_partition(
+      pg->points.begin(), pg->points.end(),
+      [&](const PairPoint& p) { return !va[p.index_a].guided && !vb[p.index_b].guided; });
   FitPair(va, vb, static_cast<size_t>(detected_end - pg->points.begin()), opt, pg, warnings);
   RestoreIdOrder(pg);
 }
 
 }  // namespace
+
+// The pairs of one scene, each fitted once (call_once), from a copy of the views' points (the
+// scene itself may move or go away after construction).
+class LazyPairs {
+ public:
+  LazyPairs(const Scene& scene, const SceneGeometryOptions& options) : options_(options) {
+    const size_t n = scene.views.size();
+    points_.resize(n);
+    ids_.resize(n);
+    for (size_t v = 0; v < n; ++v) {
+      points_[v] = scene.views[v].points;
+      ids_[v].reserve(points_[v].size());
+      for (int i = 0; i < static_cast<int>(points_[v].size()); ++i)
+        ids_[v].emplace_back(points_[v][size_t(i)].id, i);
+      std::sort(ids_[v].begin(), ids_[v].end());
+    }
+    const std::vector<int> shared = scene.SharedPointCounts();
+    for (size_t a = 0; a < n; ++a)
+      for (size_t b = a + 1; b < n; ++b)
+        if (shared[a * n + b] > 0)
+          keys_.push_back({static_cast<int>(a), static_cast<int>(b), shared[a * n + b]});
+    slots_ = std::make_unique<Slot[]>(keys_.size());
+  }
+
+  const std::vector<PairKey>& keys() const { return keys_; }
+
+  // Index of the pair (a < b) in keys(), or -1.
+  int IndexOf(int a, int b) const {
+    const auto it = std::lower_bound(keys_.begin(), keys_.end(), std::pair(a, b),
+                                     [](const PairKey& k, const std::pair<int, int>& key) {
+                                       return std::pair(k.view_a, k.view_b) < key;
+                                     });
+    return it != keys_.end() && it->view_a == a && it->view_b == b
+               ? static_cast<int>(it - keys_.begin())
+               : -1;
+  }
+
+  const PairGeometry& Get(int k) const {
+    Slot& s = slots_[size_t(k)];
+    std::call_once(s.once, [&] {
+      const auto t0 = std::chrono::steady_clock::now();
+      const PairKey& key = keys_[size_t(k)];
+      s.pair.view_a = key.view_a;
+      s.pair.view_b = key.view_b;
+      ComputePair(points_[size_t(key.view_a)], points_[size_t(key.view_b)],
+                  ids_[size_t(key.view_a)], ids_[size_t(key.view_b)], options_, &s.pair,
+                  &s.warnings);
+      s.ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      s.done.store(true, std::memory_order_release);
+    });
+    return s.pair;
+  }
+
+  bool Fitted(int k) const { return slots_[size_t(k)].done.load(std::memory_order_acquire); }
+  const std::vector<std::string>& WarningsOf(int k) const { return slots_[size_t(k)].warnings; }
+  double MsOf(int k) const { return slots_[size_t(k)].ms; }
+
+ private:
+  struct Slot {
+    std::once_flag once;
+    std::atomic<bool> done{false};
+    PairGeometry pair;
+    std::vector<std::string> warnings;
+    double ms = 0.0;
+  };
+  SceneGeometryOptions options_;
+  std::vector<std::vector<ViewPoint>> points_;
+  std::vector<IdIndex> ids_;
+  std::vector<PairKey> keys_;
+  std::unique_ptr<Slot[]> slots_;
+};
 
 std::optional<size_t> PairGeometry::Find(PointId id) const {
   auto it = std::lower_bound(points.begin(), points.end(), id,
@@ -244,13 +324,50 @@ std::optional<Eigen::Matrix3d> SceneGeometry::Fundamental(int from, int to) cons
   return Eigen::Matrix3d(p->F_b_from_a.transpose());
 }
 
+const std::vector<PairKey>& SceneGeometry::pair_keys() const {
+  static const std::vector<PairKey> kNone;
+  return pairs_ ? pairs_->keys() : kNone;
+}
+
 const PairGeometry* SceneGeometry::FindPair(int a, int b) const {
+  if (!pairs_) return nullptr;
   if (a > b) std::swap(a, b);
-  const auto it = std::lower_bound(pairs.begin(), pairs.end(), std::pair(a, b),
-                                   [](const PairGeometry& p, const std::pair<int, int>& key) {
-                                     return std::pair(p.view_a, p.view_b) < key;
-                                   });
-  return it != pairs.end() && it->view_a == a && it->view_b == b ? &*it : nullptr;
+  const int k = pairs_->IndexOf(a, b);
+  return k < 0 ? nullptr : &pairs_->Get(k);
+}
+
+std::vector<const PairGeometry*> SceneGeometry::Pairs() const {
+  std::vector<const PairGeometry*> out;
+  if (!pairs_) return out;
+  const int n = static_cast<int>(pairs_->keys().size());
+  out.resize(size_t(n));
+  ParallelFor(n, [&](int k) { out[size_t(k)] = &pairs_->Get(k); });
+  return out;
+}
+
+std::vector<const PairGeometry*> SceneGeometry::FittedPairs() const {
+  std::vector<const PairGeometry*> out;
+  if (!pairs_) return out;
+  for (int k = 0; k < static_cast<int>(pairs_->keys().size()); ++k)
+    if (pairs_->Fitted(k)) out.push_back(&pairs_->Get(k));
+  return out;
+}
+
+std::vector<std::string> SceneGeometry::Warnings() const {
+  std::vector<std::string> out;
+  if (!pairs_) return out;
+  for (int k = 0; k < static_cast<int>(pairs_->keys().size()); ++k)
+    if (pairs_->Fitted(k))
+      out.insert(out.end(), pairs_->WarningsOf(k).begin(), pairs_->WarningsOf(k).end());
+  return out;
+}
+
+double SceneGeometry::FitMs() const {
+  double ms = 0.0;
+  if (!pairs_) return ms;
+  for (int k = 0; k < static_cast<int>(pairs_->keys().size()); ++k)
+    if (pairs_->Fitted(k)) ms += pairs_->MsOf(k);
+  return ms;
 }
 
 SceneGeometry ComputeSceneGeometry(const Scene& scene, const SceneGeometryOptions& options) {
@@ -260,6 +377,7 @@ SceneGeometry ComputeSceneGeometry(const Scene& scene, const SceneGeometryOption
   for (size_t v = 0; v < scene.views.size(); ++v) {
     std::vector<Eigen::Vector2d> pts;
     pts.reserve(scene.views[v].points.size());
+    g.views[v].index.reserve(scene.views[v].points.size());
     for (int i = 0; i < static_cast<int>(scene.views[v].points.size()); ++i) {
       const auto& p = scene.views[v].points[i];
       pts.emplace_back(p.x, p.y);
@@ -267,23 +385,10 @@ SceneGeometry ComputeSceneGeometry(const Scene& scene, const SceneGeometryOption
     }
     g.views[v].T = NormalizingTransform(pts);
   }
-  // Pairs are independent (each fit is deterministic): computed on a few threads, kept in the
-  // serial order (a < b), with their warnings in that order.
-  std::vector<PairGeometry> pairs;
-  for (int a = 0; a < static_cast<int>(scene.views.size()); ++a) {
-    for (int b = a + 1; b < static_cast<int>(scene.views.size()); ++b) {
-      pairs.emplace_back();
-      pairs.back().view_a = a;
-      pairs.back().view_b = b;
-    }
-  }
-  std::vector<std::vector<std::string>> warnings(pairs.size());
-  ParallelFor(static_cast<int>(pairs.size()),
-              [&](int k) { ComputePair(scene, g.views, options, &pairs[k], &warnings[k]); });
-  for (size_t k = 0; k < pairs.size(); ++k) {
-    g.warnings.insert(g.warnings.end(), warnings[k].begin(), warnings[k].end());
-    if (!pairs[k].points.empty()) g.pairs.push_back(std::move(pairs[k]));
-  }
+  auto pairs = std::make_shared<LazyPairs>(scene, options);
+  g.pairs_ = pairs;
+  // Pairs are independent (each fit is deterministic): fitted on a few threads, whatever the order.
+  if (options.eager) (void)g.Pairs();
   g.compute_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return g;

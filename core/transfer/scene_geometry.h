@@ -10,10 +10,15 @@
 // (planar scene, pure rotation) as degenerate; and, for non-degenerate pairs, the projective
 // reconstruction (cameras, oriented points, point covariances) that the all-seeds transfer reuses
 // for every request. Nothing here depends on a request.
+//
+// A pair is fitted once: at construction (SceneGeometryOptions::eager, the default), or the first
+// time FindPair, Fundamental or Pairs asks for it (lazy: a scene of many views then costs only its
+// index at load, and each request the pairs it uses; several threads asking at once fit it once).
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -30,6 +35,8 @@ struct SceneGeometryOptions {
   int min_shared_points = 8;    // F has 7 dof; 8 for the linear algorithm.
   double outlier_sigmas = 5.0;  // Sampson distance beyond this many sigma: outlier.
   double min_sigma_px = 0.05;   // Floor of the noise scale in thresholds (exact synthetic data).
+  // Fit every pair at construction (in parallel). Off: each pair on first use (see above).
+  bool eager = true;
 };
 
 // Per source view: the Hartley normalization of its points and an id -> index map.
@@ -87,18 +94,40 @@ struct PairGeometry {
   std::optional<size_t> Find(PointId id) const;
 };
 
+// A pair of views that share points, before or after its fit.
+struct PairKey {
+  int view_a = -1;  // view_a < view_b
+  int view_b = -1;
+  int shared_points = 0;
+};
+
+class LazyPairs;
+
 struct SceneGeometry {
   std::vector<ViewFrame> views;
-  // Every pair a < b sharing at least one point, sorted by (view_a, view_b) (FindPair relies on
-  // it: a binary search, since a 50-view scene has 1,225 pairs and each request asks several
-  // times).
-  std::vector<PairGeometry> pairs;
-  std::vector<std::string> warnings;
-  double compute_ms = 0.0;
-  // The pair of views a and b in either order, or nullptr.
+  double compute_ms = 0.0;  // Construction: the index, and every pair's fit when eager.
+
+  // Every pair a < b sharing at least one point, sorted by (view_a, view_b), fitted or not.
+  const std::vector<PairKey>& pair_keys() const;
+  // The pair of views a and b in either order (fitted now if it was not yet), or nullptr when
+  // they share no point. Thread-safe.
   const PairGeometry* FindPair(int a, int b) const;
   // F_to_from (x_to^T F x_from = 0, px) when the pair has a fundamental matrix.
   std::optional<Eigen::Matrix3d> Fundamental(int from, int to) const;
+  // Every pair in pair_keys() order, fitting those not fitted yet (in parallel).
+  std::vector<const PairGeometry*> Pairs() const;
+  // The pairs fitted so far, in pair_keys() order (what a lazy scene holds; its summary).
+  std::vector<const PairGeometry*> FittedPairs() const;
+  // The warnings of the pairs fitted so far, in pair order.
+  std::vector<std::string> Warnings() const;
+  // Milliseconds spent fitting pairs so far (summed over threads).
+  double FitMs() const;
+
+ private:
+  friend SceneGeometry ComputeSceneGeometry(const Scene& scene,
+                                            const SceneGeometryOptions& options);
+  // Shared by copies: a pair fitted through one copy is fitted for all.
+  std::shared_ptr<const LazyPairs> pairs_;
 };
 
 SceneGeometry ComputeSceneGeometry(const Scene& scene, const SceneGeometryOptions& options = {});

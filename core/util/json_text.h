@@ -18,18 +18,36 @@ inline constexpr int kMaxJsonDepth = 64;
 // deeper than kMaxJsonDepth, a number that overflows a double (nlohmann: out_of_range).
 inline nlohmann::json ParseJsonText(std::string_view text) {
   using json = nlohmann::json;
-  const json::parser_callback_t limit = [](int depth, json::parse_event_t event, json&) {
-    if ((event == json::parse_event_t::object_start || event == json::parse_event_t::array_start) &&
-        depth >= kMaxJsonDepth)
-      throw json::parse_error::create(
-          101, 0,
-          "arrays and objects nested more than " + std::to_string(kMaxJsonDepth) +
-              " levels deep (accepted: at most " + std::to_string(kMaxJsonDepth) + ")",
-          static_cast<const json*>(nullptr));
-    return true;
-  };
+  // The nesting limit by a scan of the text (brackets outside strings), then a plain parse:
+  // nlohmann's parse with a callback removes each discarded value by a linear search of its
+  // parent, which made every array of objects quadratic (a 22 MB scene.json of 50 views took
+  // 5.5 s to parse instead of 0.3 s).
+  int depth = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (depth >= kMaxJsonDepth)
+        throw json::parse_error::create(
+            101, i + 1,
+            "arrays and objects nested more than " + std::to_string(kMaxJsonDepth) +
+                " levels deep at byte " + std::to_string(i + 1) + " (accepted: at most " +
+                std::to_string(kMaxJsonDepth) + ")",
+            static_cast<const json*>(nullptr));
+      ++depth;
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
   try {
-    return json::parse(text, limit);
+    return json::parse(text);
   } catch (const json::out_of_range& e) {
     // A number literal beyond double's range ("1e999": out_of_range 406) is bad text like a
     // syntax error; callers catching parse_error reported it as an internal error (found with

@@ -101,9 +101,10 @@ std::size_t PrecomputationBytes(const ScenePrecomputation& pre) {
   std::size_t bytes = sizeof(ScenePrecomputation);
   for (const auto& v : pre.geometry.views)
     bytes += sizeof(ViewFrame) + v.index.size() * (sizeof(PointId) + sizeof(int) + 16);
-  for (const PairGeometry& p : pre.geometry.pairs)
-    bytes += sizeof(PairGeometry) + p.points.size() * sizeof(PairPoint) +
-             p.X.size() * sizeof(Eigen::Vector4d) + p.X_covariance.size() * sizeof(Eigen::Matrix4d);
+  for (const PairGeometry* p : pre.geometry.FittedPairs())
+    bytes += sizeof(PairGeometry) + p->points.size() * sizeof(PairPoint) +
+             p->X.size() * sizeof(Eigen::Vector4d) +
+             p->X_covariance.size() * sizeof(Eigen::Matrix4d);
   bytes += pre.meshes->Bytes();
   if (pre.subsets) bytes += pre.subsets->Bytes();
   return bytes;
@@ -185,9 +186,20 @@ std::unique_ptr<WorkerState> Engine::CreateWorkerState() const {
   return w;
 }
 
-// Scenes up to this many views get every source subset's meshes and the self-calibration at load;
-// larger ones on first use.
+// Scenes of up to this many views and point observations get every pair's geometry, every
+// source subset's meshes, the textures and the self-calibration at load; larger ones on first use
+// (a request pays for the pairs, meshes and textures of the views it uses, once). The demo (3
+// views, 160 observations), the 5-view house (300) and Merton (3 views, about 1,700) are eager; 6
+// views of 5,000 points each spent minutes at load in 57 subsets' meshes.
 constexpr int kEagerViews = 6;
+constexpr std::size_t kEagerObservations = 5000;
+
+bool EagerScene(const Scene& scene) {
+  std::size_t observations = 0;
+  for (const SceneView& v : scene.views)
+    observations += v.points.size();
+  return int(scene.views.size()) <= kEagerViews && observations <= kEagerObservations;
+}
 
 std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
   auto loaded = std::make_shared<LoadedScene>();
@@ -196,11 +208,13 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
   // mesh with all views, so that no request pays a tessellation; beyond that they are built for
   // the sets requests use, on first use, and cached.
   const int n = int(scene.views.size());
+  const bool eager = EagerScene(scene);
   PrecomputeOptions precompute;
-  precompute.all_view_meshes = n <= kEagerViews;
+  precompute.all_view_meshes = eager;
+  precompute.geometry.eager = eager;
   state->pre = PrecomputeScene(scene, precompute);
   auto t0 = SteadyClock::now();
-  if (n <= kEagerViews) {
+  if (eager) {
     for (unsigned mask = 0; mask < (1u << n); ++mask) {
       if (std::popcount(mask) < 2 || std::popcount(mask) == n) continue;
       std::vector<int> views;
@@ -212,15 +226,18 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
   }
   const double subset_ms = MsSince(t0);
   t0 = SteadyClock::now();
-  if (impl_->group) state->textures = render::SceneTextures::Upload(impl_->group, scene);
+  // A large scene's textures are uploaded by the first render that uses each view.
+  if (impl_->group)
+    state->textures = eager ? render::SceneTextures::Upload(impl_->group, scene)
+                            : render::SceneTextures::OnFirstUse(impl_->group, scene);
   const double textures_ms = MsSince(t0);
   t0 = SteadyClock::now();
   state->calibrations = std::make_shared<views::CalibrationCache>();
   // The self-calibration (a metric bundle adjustment over every view) is what only camera, orbit
   // and rectified views need, and the largest part of a large scene's load (measured at PUT: 0.4
-  // of 0.9 s at 10 views, 1.1 of 2.8 s at 20, 12 of 21 s at 50): beyond kEagerViews views the
+  // of 0.9 s at 10 views, 1.1 of 2.8 s at 20, 12 of 21 s at 50): beyond the eager limits the
   // first such request computes it (cached), and the summary says so.
-  if (n <= kEagerViews) {
+  if (eager) {
     loaded->engine_summary["self_calibration"] =
         views::SelfCalibrationToJson(*state->calibrations->Get(scene, state->pre.geometry, {}));
   } else {
@@ -229,14 +246,18 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
         {"deferred", true},
         {"detail", "computed on the first camera, orbit or rectified view request (a scene of " +
                        std::to_string(n) + " views; up to " + std::to_string(kEagerViews) +
-                       " it is computed at load)"}};
+                       " views and " + std::to_string(kEagerObservations) +
+                       " point observations it is computed at load)"}};
   }
   const double calibration_ms = MsSince(t0);
 
   loaded->memory.cpu_bytes = CpuBytes(scene) + PrecomputationBytes(state->pre);
   loaded->memory.gpu_bytes = state->textures ? state->textures->gl_bytes() : 0;
   nlohmann::json pairs = nlohmann::json::array();
-  for (const PairGeometry& p : state->pre.geometry.pairs) {
+  // A lazy geometry (a scene past the eager limits) has fitted no pair yet: the summary lists
+  // only what the scene's metadata says of its pairs.
+  for (const PairGeometry* pp : state->pre.geometry.FittedPairs()) {
+    const PairGeometry& p = *pp;
     double max_px = 0.0;
     for (const PairPoint& q : p.points)
       if (q.inlier) max_px = std::max(max_px, q.residual.Max());

@@ -267,7 +267,7 @@ std::string SceneStore::LinkedVersion(const std::string& name) const {
   return target.filename().string();
 }
 
-SceneSnapshot SceneStore::OpenVersion(const std::string& name, const std::string& id) {
+SceneSnapshot SceneStore::OpenVersion(const std::string& name, const std::string& id, Scene* full) {
   const fs::path dir = versions_dir_ / id;
   // The writer created the .ref before publishing; without it the version was collected.
   const int fd = LockFile(RefPath(dir), LOCK_SH, /*create=*/false);
@@ -275,10 +275,15 @@ SceneSnapshot SceneStore::OpenVersion(const std::string& name, const std::string
   FdLock hold{fd};
   std::error_code ec;
   if (!StillAt(fd, RefPath(dir)) || !fs::is_directory(dir, ec)) return nullptr;
-  LoadSceneOptions meta_only = options_.load;
-  meta_only.decode_images = false;
-  Scene meta = LoadScene(dir, meta_only);
+  LoadSceneOptions load = options_.load;
+  if (!full) load.decode_images = false;
+  Scene meta = LoadScene(dir, load);
   meta.dir = dir;
+  if (full) {
+    *full = meta;
+    for (auto& view : meta.views)
+      view.pixels.release();  // The metadata copy shares nothing heavy.
+  }
   hold.fd = -1;
   return std::make_shared<SceneVersion>(name, dir, std::move(meta), fd);
 }
@@ -310,8 +315,6 @@ void SceneStore::LoadAllAtStart() {
     }
     if (id.empty()) continue;  // Removed meanwhile by another replica.
     try {
-      SceneSnapshot v = OpenVersion(name, id);
-      if (!v) continue;
       bool room = false;
       {
         std::lock_guard<std::mutex> lock(mutex_);
@@ -319,8 +322,13 @@ void SceneStore::LoadAllAtStart() {
       }
       // Fully loaded while the budget has room; beyond it, only the metadata (validated at
       // publish; the pixels load on first use).
+      Scene full;
+      SceneSnapshot v = OpenVersion(name, id, room ? &full : nullptr);
+      if (!v) continue;
+      const auto t_read = std::chrono::steady_clock::now();
       std::shared_ptr<const LoadedScene> loaded;
-      if (room) loaded = LoadDir(v->dir(), v->dir()).loaded;
+      if (room) loaded = prepare_(std::move(full));
+      const bool is_loaded = loaded != nullptr;
       std::lock_guard<std::mutex> lock(mutex_);
       scenes_[name] = v;
       if (loaded) {
@@ -329,10 +337,11 @@ void SceneStore::LoadAllAtStart() {
         EvictLocked(v.get());
       }
       log_.Info(
-          loaded ? "scene loaded" : "scene indexed (loads on first use)",
+          is_loaded ? "scene loaded" : "scene indexed (loads on first use)",
           {{"scene", name},
            {"views", v->meta().views.size()},
            {"memory_bytes", v->memory_.total()},
+           {"read_ms", std::chrono::duration<double, std::milli>(t_read - t0).count()},
            {"ms", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                       .count()}});
     } catch (const std::exception& e) {

@@ -216,7 +216,9 @@ class SceneStore {
   std::string LinkedVersion(const std::string& name) const;
   // A SceneVersion for versions/<id> with metadata only (no pixels) and its .ref lock, or null
   // when the version went away meanwhile (superseded and collected).
-  SceneSnapshot OpenVersion(const std::string& name, const std::string& id);
+  // With `full`: the scene with its images decoded is stored there as well (one read of the
+  // version for the metadata and the load).
+  SceneSnapshot OpenVersion(const std::string& name, const std::string& id, Scene* full = nullptr);
   // Brings this replica's entry for `name` in line with the link on disk. commit_mutex_ held.
   void SyncNameLocked(const std::string& name);
   // Replaces (or removes, when `v` is null) this replica's entry; mutex_ held.

@@ -50,9 +50,10 @@ json SummarizeScene(const SceneStore& store, const SceneSnapshot& v) {
       if (p.contains("views") && p["views"].is_array() && p["views"].size() == 2)
         engine_pairs[{p["views"][0].get<int>(), p["views"][1].get<int>()}] = p;
   json pairs = json::array();
+  const std::vector<int> shared = s.SharedPointCounts();
   for (size_t i = 0; i < s.views.size(); ++i)
     for (size_t j = i + 1; j < s.views.size(); ++j) {
-      json p = {{"views", {i, j}}, {"shared_points", s.SharedPoints(i, j).size()}};
+      json p = {{"views", {i, j}}, {"shared_points", shared[i * s.views.size() + j]}};
       if (auto e = engine_pairs.find({static_cast<int>(i), static_cast<int>(j)});
           e != engine_pairs.end())
         for (auto it = e->second.begin(); it != e->second.end(); ++it)

@@ -10,6 +10,7 @@
 #include "core/render/gl_objects.h"
 #include "core/render/renderer.h"
 #include "core/render/scene_textures.h"
+#include "core/util/error.h"
 #include "tests/render/gl_test_util.h"
 
 namespace sv::render {
@@ -122,6 +123,71 @@ TEST_P(ThreadsTest, UploadsFromAnotherThreadWhileAWorkerRenders) {
   EXPECT_EQ(bad.load(), 0);
   EXPECT_GE(renders.load(), 5);
   EXPECT_EQ(LeakedGlObjects(), 0);
+}
+
+// Textures uploaded on first use (a large scene's): the first render that samples a view uploads
+// it, from a worker's thread, once even when two workers ask at once; the pixels are those of the
+// textures uploaded at load; a view nobody draws is never uploaded; a bad image fails at once.
+TEST_P(ThreadsTest, TexturesUploadedOnFirstUseRenderAsThoseUploadedAtLoad) {
+  context.reset();
+  Scene scene;
+  for (int phase : {0, 77, 150}) {
+    SceneView v;
+    v.pixels = Gradient(96, 64, phase);
+    v.width = 96;
+    v.height = 64;
+    scene.views.push_back(v);
+  }
+  const auto eager = SceneTextures::Upload(group, scene);
+  const auto lazy = SceneTextures::OnFirstUse(group, scene);
+  EXPECT_EQ(lazy->size(), 3u);
+  EXPECT_EQ(lazy->uploaded(), 0);
+  EXPECT_EQ(lazy->gl_bytes(), 0u);
+  RenderPlan plan;
+  plan.width = 80;
+  plan.height = 60;
+  plan.sources = {{0, {}}, {2, {}}};
+  AddFullFrame(&plan.sources[0], 80, 60, Eigen::Matrix3d::Identity(), 1.0f);
+  AddRect(&plan.sources[1], 20.5, 10.5, 70.5, 50.5, Eigen::Matrix3d::Identity(), 2.0f);
+  cv::Mat reference;
+  {
+    std::unique_ptr<GlContext> c = group->CreateContext();
+    Renderer r(*c);
+    reference = r.Render(plan, *eager).bgra.clone();
+  }
+  std::atomic<int> mismatches{0};
+  std::vector<std::string> errors(2);
+  std::vector<std::thread> workers;
+  for (int t = 0; t < 2; ++t)
+    workers.emplace_back([&, t] {
+      try {
+        std::unique_ptr<GlContext> c = group->CreateContext();
+        Renderer renderer(*c);
+        for (int i = 0; i < 3; ++i) {
+          cv::Mat diff;
+          cv::absdiff(renderer.Render(plan, *lazy).bgra, reference, diff);
+          if (cv::countNonZero(diff.reshape(1)) != 0) ++mismatches;
+        }
+      } catch (const std::exception& e) {
+        errors[size_t(t)] = e.what();
+      }
+    });
+  for (std::thread& w : workers)
+    w.join();
+  for (const std::string& e : errors)
+    EXPECT_EQ(e, "");
+  EXPECT_EQ(mismatches.load(), 0);
+  EXPECT_EQ(lazy->uploaded(), 2);  // View 1 is drawn by no plan.
+  EXPECT_EQ(lazy->gl_bytes(), eager->view(0).gl_bytes + eager->view(2).gl_bytes);
+
+  Scene bad = scene;
+  bad.views[1].pixels = cv::Mat(64, 96, CV_16UC3, cv::Scalar::all(0));
+  try {
+    (void)SceneTextures::OnFirstUse(group, bad);
+    FAIL() << "accepted a 16-bit image";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("source image 1"), std::string::npos) << e.what();
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, ThreadsTest,

@@ -302,5 +302,65 @@ TEST_F(SceneIoTest, InfoCommandExitCodes) {
   EXPECT_THAT(missing.err, HasSubstr("not a scene directory"));
 }
 
+// Shared ids counted for every pair in one pass: the same as SharedPoints pair by pair.
+TEST(Scene, SharedPointCountsMatchSharedPoints) {
+  Scene s;
+  const std::vector<std::vector<PointId>> ids = {{0, 1, 2, 3, 9}, {2, 3, 4, 9}, {7}, {9, 0, 4, 3}};
+  for (const auto& list : ids) {
+    SceneView v;
+    for (PointId id : list)
+      v.points.push_back({id, 1.0, 2.0});
+    s.views.push_back(v);
+  }
+  const std::vector<int> counts = s.SharedPointCounts();
+  ASSERT_EQ(counts.size(), 16u);
+  for (size_t i = 0; i < 4; ++i)
+    for (size_t j = i + 1; j < 4; ++j)
+      EXPECT_EQ(counts[i * 4 + j], int(s.SharedPoints(i, j).size())) << i << " " << j;
+  EXPECT_EQ(counts[0 * 4 + 3], 3);
+  EXPECT_EQ(counts[1 * 4 + 2], 0);
+  EXPECT_EQ(s.NumScenePoints(), 7u);
+}
+
+// ParseSceneText parses the views of a scene apart (on a few threads): the scene it gives is the
+// one the whole-document parse gives, in order, with every view's extra fields; refusals carry
+// the same message (the fuzz target scene_json checks the same on arbitrary bytes).
+TEST(Scene, ParseSceneTextEqualsTheWholeDocumentParse) {
+  json doc = ValidDoc();
+  for (int i = 2; i < 9; ++i) {
+    json v = doc["views"][0];
+    v["image"] = "v" + std::to_string(i) + ".png";
+    v["note"] = {{"i", i}, {"s", "[{\"views\": ]"}};
+    doc["views"].push_back(v);
+  }
+  doc["extra_top"] = {1, 2, {{"views", json::array()}}};
+  const std::string text = doc.dump(2);
+  const Scene split = ParseSceneText(text, "scene.json");
+  const Scene whole = ParseSceneJson(json::parse(text), "scene.json");
+  EXPECT_EQ(SceneToJson(split), SceneToJson(whole));
+  ASSERT_EQ(split.views.size(), 9u);
+  EXPECT_EQ(split.views[8].image, "v8.png");
+  EXPECT_EQ(split.views[5].extra["note"]["i"], 5);
+
+  json bad = doc;
+  bad["views"][6]["width"] = -3;
+  bad["views"][3]["points"][1]["x"] = "left";
+  std::string message;
+  try {
+    (void)ParseSceneText(bad.dump(), "scene.json");
+  } catch (const InputError& e) {
+    message = e.what();
+  }
+  EXPECT_THAT(message, ::testing::HasSubstr("views[3].points[1].x"));  // The first bad view.
+  std::string syntax;
+  try {
+    (void)ParseSceneText(text.substr(0, text.size() / 2), "scene.json");
+  } catch (const InputError& e) {
+    syntax = e.what();
+  }
+  EXPECT_THAT(syntax, ::testing::HasSubstr("scene.json: not valid JSON"));
+  EXPECT_THAT(syntax, ::testing::HasSubstr("line "));
+}
+
 }  // namespace
 }  // namespace sv

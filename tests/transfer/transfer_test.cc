@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 #include <set>
+#include <thread>
 
 #include "core/synth/synth.h"
 #include "core/transfer/report.h"
@@ -528,15 +529,16 @@ TEST(SceneGeometry, FindPairMatchesALinearSearchInEitherOrder) {
             pts.end());
   scene.views[5].edges.clear();
   const SceneGeometry g = ComputeSceneGeometry(scene);
-  ASSERT_TRUE(std::is_sorted(g.pairs.begin(), g.pairs.end(), [](const auto& x, const auto& y) {
-    return std::pair(x.view_a, x.view_b) < std::pair(y.view_a, y.view_b);
+  const std::vector<const PairGeometry*> pairs = g.Pairs();
+  ASSERT_TRUE(std::is_sorted(pairs.begin(), pairs.end(), [](const auto* x, const auto* y) {
+    return std::pair(x->view_a, x->view_b) < std::pair(y->view_a, y->view_b);
   }));
   int found = 0;
   for (int a = 0; a < 6; ++a)
     for (int b = 0; b < 6; ++b) {
       const PairGeometry* linear = nullptr;
-      for (const PairGeometry& p : g.pairs)
-        if (p.view_a == std::min(a, b) && p.view_b == std::max(a, b)) linear = &p;
+      for (const PairGeometry* p : pairs)
+        if (p->view_a == std::min(a, b) && p->view_b == std::max(a, b)) linear = p;
       EXPECT_EQ(g.FindPair(a, b), linear) << a << " " << b;
       EXPECT_EQ(g.FindPair(a, b), g.FindPair(b, a));
       found += linear != nullptr;
@@ -544,8 +546,56 @@ TEST(SceneGeometry, FindPairMatchesALinearSearchInEitherOrder) {
   EXPECT_EQ(g.FindPair(0, 5), nullptr);
   EXPECT_EQ(g.FindPair(2, 99), nullptr);
   EXPECT_EQ(g.FindPair(-1, 0), nullptr);
-  EXPECT_EQ(found, 2 * int(g.pairs.size()));  // a != b in both orders; a == b never.
-  EXPECT_EQ(int(g.pairs.size()), 14);         // 15 pairs of 6 views, less (0, 5).
+  EXPECT_EQ(found, 2 * int(pairs.size()));  // a != b in both orders; a == b never.
+  EXPECT_EQ(int(pairs.size()), 14);         // 15 pairs of 6 views, less (0, 5).
+  ASSERT_EQ(g.pair_keys().size(), pairs.size());
+  for (size_t k = 0; k < pairs.size(); ++k)
+    EXPECT_EQ(g.pair_keys()[k].shared_points, int(pairs[k]->points.size()));
+}
+
+// A lazy geometry fits a pair the first time it is asked for, once, to the same result as the
+// eager one: the same F, points and inlier flags; pairs nobody asked for stay unfitted, and
+// several threads asking for one pair at once get the one fit.
+TEST(SceneGeometry, LazyPairsAreFittedOnFirstUseAsTheEagerOnes) {
+  synth::SynthOptions o;
+  o.path.num_views = 6;
+  o.render = false;
+  o.default_novel_views = false;
+  o.view.noise_sigma_px = 0.5;
+  const Scene scene = synth::ToScene(synth::Synthesize(o));
+  const SceneGeometry eager = ComputeSceneGeometry(scene);
+  SceneGeometryOptions lazy_options;
+  lazy_options.eager = false;
+  const SceneGeometry lazy = ComputeSceneGeometry(scene, lazy_options);
+  ASSERT_EQ(lazy.pair_keys().size(), 15u);
+  EXPECT_EQ(eager.FittedPairs().size(), 15u);
+  EXPECT_TRUE(lazy.FittedPairs().empty());
+  EXPECT_TRUE(lazy.Warnings().empty());
+
+  std::vector<const PairGeometry*> seen(4, nullptr);
+  std::vector<std::thread> threads;
+  for (size_t t = 0; t < seen.size(); ++t)
+    threads.emplace_back([&, t] { seen[t] = lazy.FindPair(t % 2 ? 4 : 1, t % 2 ? 1 : 4); });
+  for (auto& t : threads)
+    t.join();
+  for (const PairGeometry* p : seen)
+    EXPECT_EQ(p, seen[0]);
+  ASSERT_EQ(lazy.FittedPairs().size(), 1u);
+  EXPECT_EQ(lazy.FittedPairs()[0], seen[0]);
+
+  const PairGeometry& a = *eager.FindPair(1, 4);
+  const PairGeometry& b = *seen[0];
+  ASSERT_TRUE(a.has_fundamental);
+  EXPECT_EQ(a.F_b_from_a, b.F_b_from_a);
+  ASSERT_EQ(a.points.size(), b.points.size());
+  for (size_t i = 0; i < a.points.size(); ++i) {
+    EXPECT_EQ(a.points[i].id, b.points[i].id);
+    EXPECT_EQ(a.points[i].inlier, b.points[i].inlier);
+  }
+  EXPECT_EQ(lazy.Fundamental(4, 1), eager.Fundamental(4, 1));
+  EXPECT_EQ(lazy.Pairs().size(), 15u);  // Fits the other 14.
+  EXPECT_EQ(lazy.FittedPairs().size(), 15u);
+  EXPECT_EQ(lazy.Warnings(), eager.Warnings());
 }
 
 }  // namespace sv

@@ -52,6 +52,21 @@ TEST(JsonText, AcceptsTheLimitAndRefusesOneLevelMore) {
   EXPECT_THROW(ParseJsonText(objects), nlohmann::json::parse_error);
 }
 
+TEST(JsonText, BracketsInStringsAreNoLevels) {
+  // The limit scans the text: brackets inside strings (escaped quotes and backslashes among them)
+  // do not count, and the byte where the limit is passed is named.
+  const std::string deep_text = "\"" + Nested(100) + "\\\"{{{\\\\\"";
+  const std::string doc =
+      "{\"name\": " + deep_text + ", \"list\": " + Nested(kMaxJsonDepth - 1) + "}";
+  EXPECT_EQ(ParseJsonText(doc)["name"].get<std::string>(), Nested(100) + "\"{{{\\");
+  try {
+    ParseJsonText("{\"a\": \"]]]]\", \"b\": " + Nested(kMaxJsonDepth) + "}");
+    FAIL() << "accepted";
+  } catch (const nlohmann::json::parse_error& e) {
+    EXPECT_NE(std::string(e.what()).find("levels deep at byte 83"), std::string::npos) << e.what();
+  }
+}
+
 TEST(JsonText, RefusesDeepNestingWithoutOverflowingTheStack) {
   // 200000 levels parse (nlohmann's parser is not recursive) and then overflowed the stack in
   // dump(); the limit refuses them at the first level past 64.
