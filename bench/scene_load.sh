@@ -14,11 +14,11 @@
 #   next render a second, distinct request (one seed moved by 1e-6 px) on the same views.
 # Prints a markdown table.
 #
-#   bench/scene_load.sh [--views "6 20 50"] [--points "0 15600"] [--bin build/bin/sparseview]
+#   bench/scene_load.sh [--views "6 20 50"] [--points "0 5000 16000"] [--bin build/bin/sparseview]
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bin="$root/build/bin/sparseview"
-views_list="6 20 50" points_list="0 15600"
+views_list="6 20 50" points_list="0 5000 16000"
 while [ $# -gt 0 ]; do
   case "$1" in
     --views) views_list="$2"; shift 2 ;;

@@ -91,7 +91,8 @@ void RunEval(const EvalArgs& a) {
 
   const auto t0 = SteadyClock::now();
   const Scene scene = LoadScene(a.scene_dir);
-  PrecomputeOptions precompute;
+  // Each view is rendered from the others: no mesh for the set of all views, no pair unused.
+  PrecomputeOptions precompute = PrecomputeOptions::OnDemand();
   precompute.planar_groups = !a.no_groups;
   precompute.keep_all_points = a.keep_all_points;
   if (a.replan_below >= 0) precompute.consistency.replan_below = a.replan_below;

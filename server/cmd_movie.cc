@@ -89,14 +89,14 @@ void RunMovie(const MovieArgs& a) {
   movie::CheckMovieLimits(request, W, H, limits);  // Before anything slow.
 
   const Scene scene = LoadScene(a.scene_dir);
-  const ScenePrecomputation pre = PrecomputeScene(scene);
+  const ScenePrecomputation pre = PrecomputeScene(scene, PrecomputeOptions::OnDemand());
   std::shared_ptr<render::GlShareGroup> group;
   try {
     group = render::GlShareGroup::Create(gl);
   } catch (const render::GlUnavailableError& e) {
     throw InputError(std::string("--gl ") + a.gl + ": no OpenGL context: " + e.what());
   }
-  const auto textures = render::SceneTextures::Upload(group, scene);
+  const auto textures = render::SceneTextures::OnFirstUse(group, scene);  // The views it draws.
   auto context = group->CreateContext();
   render::Renderer renderer(*context);
   const views::CalibrationCache calibrations;

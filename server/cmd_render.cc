@@ -89,7 +89,7 @@ void RunRender(const RenderArgs& a) {
   std::optional<views::ViewRequest> view_request;
   if (!a.view_spec.empty()) view_request = ReadViewRequest(a.view_spec, scene, a.sources);
   const auto t1 = SteadyClock::now();
-  const ScenePrecomputation pre = PrecomputeScene(scene);
+  const ScenePrecomputation pre = PrecomputeScene(scene, PrecomputeOptions::OnDemand());
   const auto t2 = SteadyClock::now();
   nlohmann::json view_report;
   double view_ms = 0.0;
@@ -112,7 +112,7 @@ void RunRender(const RenderArgs& a) {
   } catch (const render::GlUnavailableError& e) {
     throw InputError(std::string("--gl ") + a.gl + ": no OpenGL context: " + e.what());
   }
-  const auto textures = render::SceneTextures::Upload(group, scene);
+  const auto textures = render::SceneTextures::OnFirstUse(group, scene);  // The views it draws.
   auto context = group->CreateContext();
   render::Renderer renderer(*context);
   const auto t4 = SteadyClock::now();

@@ -40,7 +40,9 @@ struct SeedsArgs {
 
 void RunViewSpec(const SeedsArgs& a, const Scene& scene) {
   const views::ViewRequest request = ReadViewRequest(a.view_spec, scene, a.sources);
-  const SceneGeometry geometry = ComputeSceneGeometry(scene);
+  SceneGeometryOptions lazy;
+  lazy.eager = false;  // Only the pairs the request uses.
+  const SceneGeometry geometry = ComputeSceneGeometry(scene, lazy);
   const views::CalibrationCache calibrations;
   const views::ViewSeeds s = views::SeedsForView({scene, geometry, calibrations}, request);
   WriteFileAtomic(a.out, s.document.dump(1) + "\n");

@@ -117,6 +117,11 @@ PlanarGroups FindPlanarGroups(const ViewTessellation& tess,
       const Eigen::Vector3d y = w_from_v * tess.vertices[size_t(v)].x_in_src.homogeneous();
       return y.z() != 0 && (y.hnormalized() - *part.x_in_w[size_t(v)]).norm() <= tol;
     };
+    // Refit on every added vertex while the group is small; past kRefitEvery vertices only when
+    // it has grown by 1/kRefitEvery since the last fit (a large facet's plane hardly moves with one
+    // more vertex, and refitting at every vertex made a ground of 2,000 points cost seconds).
+    constexpr size_t kRefitEvery = 32;
+    size_t fitted_size = 0;
     for (size_t i = 0; i < members.size(); ++i) {
       for (const int u : tess.triangles[size_t(members[i])].neighbour) {
         if (u < 0 || !candidate[size_t(u)] || group_of[size_t(u)] >= 0) continue;
@@ -133,6 +138,9 @@ PlanarGroups FindPlanarGroups(const ViewTessellation& tess,
         if (!added.empty()) {
           verts.insert(verts.end(), added.begin(), added.end());
           std::sort(verts.begin(), verts.end());
+          if (verts.size() > kRefitEvery && verts.size() < fitted_size + fitted_size / kRefitEvery)
+            continue;
+          fitted_size = verts.size();
           // Refit on every vertex: the plane of the whole group, not of the seed alone.
           std::vector<Eigen::Vector2d> a, b;
           for (int v : verts) {

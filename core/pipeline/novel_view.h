@@ -57,6 +57,15 @@ struct PrecomputeOptions {
   // of source views that requests use, on first use (a large scene's requests use 2-3 views; at 50
   // views the all-view meshes were 2.5 s of a 21 s load).
   bool all_view_meshes = true;
+
+  // Nothing ahead of the requests: each pair fitted, each mesh built when a request first uses it
+  // (a command that renders one view, or a scene of many views; the same pixels as eager).
+  static PrecomputeOptions OnDemand() {
+    PrecomputeOptions o;
+    o.geometry.eager = false;
+    o.all_view_meshes = false;
+    return o;
+  }
 };
 
 // One source view's mesh for one set of used source views: what is triangulated is the view's
