@@ -242,6 +242,10 @@ class Session : public std::enable_shared_from_this<Session> {
 
   void StartBody() {
     const std::size_t limit = server_.service.BodyLimit(match_, req_);
+    // Beast reads at most the buffer's free capacity (at least 512 bytes) per read: after a
+    // header the buffer holds a few KB, so a body came in 1.2 KB reads, each with its own timer,
+    // epoll and file write (33 MB in 0.3 s: 26,800 reads). 64 KB, Beast's largest read.
+    buffer_.reserve(buffer_.size() + kBodyReadBytes);
     if (Service::SpoolsToFile(match_)) {
       file_parser_.emplace(std::move(*head_));
       file_parser_->body_limit(limit);
@@ -430,6 +434,7 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   beast::tcp_stream stream_;
+  static constexpr std::size_t kBodyReadBytes = 64 * 1024;
   beast::flat_buffer buffer_;
   net::steady_timer timer_;
   HttpServer::Impl& server_;
