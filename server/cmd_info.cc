@@ -167,6 +167,17 @@ void AddInfoCommand(CLI::App& app) {
     const Scene scene = LoadScene(args->scene_dir);  // Images decoded: validated completely.
     nlohmann::json s = Summary(scene);
     const bool residuals = cmd->count("--residuals") > 0;
+    std::size_t observations = 0;
+    for (const SceneView& v : scene.views)
+      observations += v.points.size();
+    // Every pair and a bundle adjustment over every view: seconds for a house, minutes for 50
+    // views of thousands of points. Say so before the wait.
+    if (scene.views.size() > 6 || observations > 5000)
+      std::fprintf(stderr,
+                   "info: fitting the %zu pairs' geometry and the self-calibration of %zu views "
+                   "(%zu point observations)...\n",
+                   scene.views.size() * (scene.views.size() - 1) / 2, scene.views.size(),
+                   observations);
     const SceneGeometry g = ComputeSceneGeometry(scene);
     if (residuals) s["epipolar"] = Residuals(g, args->residuals < 0 ? 10 : args->residuals);
     s["self_calibration"] = views::SelfCalibrationToJson(views::SelfCalibrate(scene, g));

@@ -1,6 +1,7 @@
 #include "core/scene/scene_io.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <exception>
@@ -418,6 +419,11 @@ bool SplitViews(std::string_view text, SplitSceneText* out) {
         }
         break;
       default:
+        // Outside strings JSON has only numbers and the literals true, false and null besides
+        // the structure; anything else (a NUL byte, which ends nlohmann's input) is left to
+        // the whole parse to report.
+        if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '+' && c != '.')
+          return false;
         break;
     }
   }
@@ -463,31 +469,36 @@ Scene ParseSceneText(std::string_view text, const std::string& source) {
       whole = true;
     }
     if (!whole) {
-      const Where w{source, ""};
-      scene = ParseSceneRoot(root, w, split.views.size());
-      const int n = static_cast<int>(split.views.size());
-      scene.views.resize(size_t(n));
+      // First every part's JSON (a syntax error anywhere is the whole parse's error, before any
+      // validation), then the top-level fields, then the views in order.
       const size_t count = split.views.size();
+      const int n = static_cast<int>(count);
+      std::vector<json> jviews(count);
       std::vector<char> bad_json(count, 0);
-      std::vector<std::exception_ptr> failed(count);
       ParallelFor(n, [&](int i) {
-        json jv;
         try {
-          jv = json::parse(split.views[size_t(i)]);
+          jviews[size_t(i)] = json::parse(split.views[size_t(i)]);
         } catch (const json::exception&) {
           bad_json[size_t(i)] = 1;
-          return;
-        }
-        try {
-          scene.views[size_t(i)] = ParseView(jv, w["views"][size_t(i)]);
-        } catch (...) {
-          failed[size_t(i)] = std::current_exception();
         }
       });
       whole = std::find(bad_json.begin(), bad_json.end(), 1) != bad_json.end();
-      if (!whole)
+      if (!whole) {
+        const Where w{source, ""};
+        scene = ParseSceneRoot(root, w, count);
+        scene.views.resize(count);
+        std::vector<std::exception_ptr> failed(count);
+        ParallelFor(n, [&](int i) {
+          try {
+            scene.views[size_t(i)] = ParseView(jviews[size_t(i)], w["views"][size_t(i)]);
+          } catch (...) {
+            failed[size_t(i)] = std::current_exception();
+          }
+          jviews[size_t(i)] = json();  // Freed on this thread.
+        });
         for (const std::exception_ptr& e : failed)
           if (e) std::rethrow_exception(e);
+      }
     }
   }
   if (whole) scene = parse_whole();
