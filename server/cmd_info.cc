@@ -170,15 +170,16 @@ void AddInfoCommand(CLI::App& app) {
     std::size_t observations = 0;
     for (const SceneView& v : scene.views)
       observations += v.points.size();
-    // Every pair and a bundle adjustment over every view: seconds for a house, minutes for 50
-    // views of thousands of points. Say so before the wait.
+    // A bundle adjustment over every view (and, with --residuals, every pair's fit): seconds for
+    // a house, a minute or more for 50 views of thousands of points. Say so before the wait.
     if (scene.views.size() > 6 || observations > 5000)
-      std::fprintf(stderr,
-                   "info: fitting the %zu pairs' geometry and the self-calibration of %zu views "
-                   "(%zu point observations)...\n",
-                   scene.views.size() * (scene.views.size() - 1) / 2, scene.views.size(),
-                   observations);
-    const SceneGeometry g = ComputeSceneGeometry(scene);
+      std::fprintf(
+          stderr, "info: the self-calibration of %zu views (%zu point observations)%s...\n",
+          scene.views.size(), observations, residuals ? " and every pair's epipolar geometry" : "");
+    // Without --residuals only the pairs the self-calibration uses are fitted.
+    SceneGeometryOptions geometry_options;
+    geometry_options.eager = residuals;
+    const SceneGeometry g = ComputeSceneGeometry(scene, geometry_options);
     if (residuals) s["epipolar"] = Residuals(g, args->residuals < 0 ? 10 : args->residuals);
     s["self_calibration"] = views::SelfCalibrationToJson(views::SelfCalibrate(scene, g));
     if (args->json) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <set>
@@ -30,7 +31,8 @@ struct Track {
   std::vector<std::pair<int, Eigen::Vector2d>> obs;
 };
 
-std::vector<Track> CollectTracks(const Scene& scene, const std::vector<int>& views) {
+std::vector<Track> CollectTracks(const Scene& scene, const std::vector<int>& views,
+                                 const SelfCalibrationOptions& o) {
   std::map<PointId, Track> by_id;
   for (size_t k = 0; k < views.size(); ++k)
     for (const ViewPoint& p : scene.views[size_t(views[k])].points) {
@@ -41,7 +43,37 @@ std::vector<Track> CollectTracks(const Scene& scene, const std::vector<int>& vie
   std::vector<Track> out;
   for (auto& [id, t] : by_id)
     if (t.obs.size() >= 2) out.push_back(std::move(t));
-  return out;
+  size_t total = 0;
+  for (const Track& t : out)
+    total += t.obs.size();
+  if (o.max_observations < 0 || total <= size_t(o.max_observations)) return out;
+  // Longest first (ties keep ascending ids): every view's own longest tracks, then the others
+  // while the budget lasts.
+  std::stable_sort(out.begin(), out.end(),
+                   [](const Track& a, const Track& b) { return a.obs.size() > b.obs.size(); });
+  std::vector<char> take(out.size(), 0);
+  std::vector<int> per_view(views.size(), 0);
+  size_t taken = 0;
+  for (size_t i = 0; i < out.size(); ++i) {
+    bool needed = false;
+    for (const auto& [k, x] : out[i].obs)
+      needed = needed || per_view[size_t(k)] < o.min_tracks_per_view;
+    if (!needed) continue;
+    take[i] = 1;
+    taken += out[i].obs.size();
+    for (const auto& [k, x] : out[i].obs)
+      ++per_view[size_t(k)];
+  }
+  for (size_t i = 0; i < out.size(); ++i)
+    if (!take[i] && taken + out[i].obs.size() <= size_t(o.max_observations)) {
+      take[i] = 1;
+      taken += out[i].obs.size();
+    }
+  std::vector<Track> kept;
+  for (size_t i = 0; i < out.size(); ++i)
+    if (take[i]) kept.push_back(std::move(out[i]));
+  std::sort(kept.begin(), kept.end(), [](const Track& a, const Track& b) { return a.id < b.id; });
+  return kept;
 }
 
 // Linear triangulation from calibrated cameras (pixels), Euclidean; nullopt when the ray pair is
@@ -375,24 +407,42 @@ SelfCalibration SelfCalibrate(const Scene& scene, const SceneGeometry& geometry,
     return out;
   };
   if (views.size() < 2) return finish("self-calibration needs at least two views");
-  // Seed pair: the non-degenerate pair with a fundamental matrix and the most inliers.
-  int seed_a = -1, seed_b = -1, best_inliers = 0;
+  // Seed pair: the non-degenerate pair with a fundamental matrix and the most inliers (the first
+  // in (a, b) order among equals). Pairs are visited by decreasing shared points, and one that
+  // shares fewer points than the best has inliers is not fitted: the same choice as visiting
+  // every pair, without fitting all of a large scene's lazy pairs (1,225 at 50 views).
+  std::vector<std::pair<int, int>> order;  // (a, b) indices into views
+  std::map<std::pair<int, int>, int> shared;
+  for (const PairKey& k : geometry.pair_keys())
+    shared[{k.view_a, k.view_b}] = k.shared_points;
   for (size_t a = 0; a < views.size(); ++a)
-    for (size_t b = a + 1; b < views.size(); ++b) {
-      const PairGeometry* p = geometry.FindPair(views[a], views[b]);
-      if (!p || !p->has_fundamental || p->degenerate) continue;
-      if (p->num_inliers > best_inliers) {
-        best_inliers = p->num_inliers;
-        seed_a = int(a);
-        seed_b = int(b);
-      }
+    for (size_t b = a + 1; b < views.size(); ++b)
+      order.emplace_back(int(a), int(b));
+  const auto shared_of = [&](const std::pair<int, int>& ab) {
+    const int va = views[size_t(ab.first)], vb = views[size_t(ab.second)];
+    const auto it = shared.find({std::min(va, vb), std::max(va, vb)});
+    return it == shared.end() ? 0 : it->second;
+  };
+  std::stable_sort(order.begin(), order.end(),
+                   [&](const auto& x, const auto& y) { return shared_of(x) > shared_of(y); });
+  int seed_a = -1, seed_b = -1, best_inliers = 0;
+  for (const auto& [a, b] : order) {
+    if (shared_of({a, b}) < best_inliers) break;  // Sorted: no later pair can win.
+    const PairGeometry* p = geometry.FindPair(views[size_t(a)], views[size_t(b)]);
+    if (!p || !p->has_fundamental || p->degenerate) continue;
+    if (p->num_inliers > best_inliers || (p->num_inliers == best_inliers && best_inliers > 0 &&
+                                          std::pair(a, b) < std::pair(seed_a, seed_b))) {
+      best_inliers = p->num_inliers;
+      seed_a = a;
+      seed_b = b;
     }
+  }
   if (seed_a < 0)
     return finish(
         "no pair of the views has a usable fundamental matrix (fewer than 8 shared points, or "
         "a homography explains every pair: a planar scene or a pure rotation has no metric "
         "reconstruction)");
-  const std::vector<Track> tracks = CollectTracks(scene, views);
+  const std::vector<Track> tracks = CollectTracks(scene, views, o);
 
   // Focal-length groups: one per image size (shared), or one per view.
   std::vector<int> shared_group(views.size());

@@ -44,6 +44,13 @@ struct SelfCalibrationOptions {
   double huber_px = 2.0;        // Robust loss of the bundle adjustment.
   double min_outlier_px = 3.0;  // Observations beyond max(this, 5 robust sigma) are dropped.
   double truncation_px = 10.0;  // Residual cap of the candidates' comparison.
+  // A scene with more observations than this calibrates on a subset of its tracks: for every
+  // view its min_tracks_per_view longest tracks, then the longest others up to the budget. The
+  // focal search and the bundle adjustments cost in proportion to the observations (about 1 ms
+  // each: a 50-view scene of 10,000 points took 6 minutes), and a few hundred points per view
+  // determine the cameras as well as all of them. -1: no limit.
+  int max_observations = 12000;
+  int min_tracks_per_view = 60;
 };
 
 struct CalibratedView {

@@ -91,6 +91,40 @@ TEST_P(SelfCalibrationNoise, FocalWithinTwoPercentAtHalfAPixel) {
 
 INSTANTIATE_TEST_SUITE_P(Views, SelfCalibrationNoise, ::testing::Values(3, 4, 5));
 
+// A scene past the observation budget calibrates on a subset of its tracks (each view's longest
+// first): the focal length is as good (within 2% at 0.5 px), the subset respects the budget
+// beyond the per-view minimum, and a scene within the budget uses every track.
+TEST(SelfCalibration, LargeScenesCalibrateOnABoundedSubsetOfTracks) {
+  synth::SynthOptions so;
+  so.preset = synth::Preset::kHouse;
+  so.path.num_views = 8;
+  so.view.noise_sigma_px = 0.5;
+  so.render = false;
+  so.default_novel_views = false;
+  so.surface_points = 1500;
+  const Scene scene = synth::ToScene(synth::Synthesize(so));
+  const SceneGeometry g = ComputeSceneGeometry(scene);
+  size_t observations = 0;
+  for (const SceneView& v : scene.views)
+    observations += v.points.size();
+  SelfCalibrationOptions o;
+  o.max_observations = 800;
+  o.min_tracks_per_view = 40;
+  ASSERT_GT(observations, 4u * size_t(o.max_observations));
+  const SelfCalibration c = SelfCalibrate(scene, g, o);
+  ASSERT_TRUE(c.ok) << c.reason;
+  for (const CalibratedView& v : c.cameras)
+    EXPECT_NEAR(v.camera.focal_px, 700.0, 0.02 * 700) << "view " << v.view;
+  EXPECT_LE(c.observations + c.outliers, o.max_observations);
+  for (const CalibratedView& v : c.cameras)
+    EXPECT_GE(v.observations, o.min_tracks_per_view - 5) << "view " << v.view;
+
+  o.max_observations = -1;  // Every track.
+  const SelfCalibration all = SelfCalibrate(scene, g, o);
+  ASSERT_TRUE(all.ok) << all.reason;
+  EXPECT_GT(all.observations, 2 * c.observations);
+}
+
 TEST(SelfCalibration, PerViewFocalLengthsWhenTheyDiffer) {
   synth::SynthOptions o;
   o.preset = synth::Preset::kHouse;
