@@ -3,8 +3,10 @@
 // carry the pods metric the HorizontalPodAutoscaler scales on (deploy/k8s/base/hpa.yaml).
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <fstream>
 #include <string>
+#include <thread>
 
 #include "tests/server/process_testing.h"
 #include "tests/testing/testing.h"
@@ -24,7 +26,15 @@ TEST(Metrics, AScrapePassesPromtoolAndCarriesTheAutoscalingMetric) {
   ASSERT_EQ(seeds.status, 200);
   ASSERT_EQ(server.Post("/v1/scenes/demo/render", seeds.body).status, 200) << server.Log();
   ASSERT_EQ(server.Get("/v1/scenes/missing").status, 404);
-  const HttpResult metrics = server.Get("/metrics");
+  // The render's worker counts as busy until its job returns, which can be just after the client
+  // has the answer (seen once under load in CI): the gauge settles at 0 within moments.
+  HttpResult metrics = server.Get("/metrics");
+  for (int i = 0; i < 50 && metrics.status == 200 &&
+                  metrics.body.find("\nsparseview_renders_in_flight 0\n") == std::string::npos;
+       ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    metrics = server.Get("/metrics");
+  }
   ASSERT_EQ(metrics.status, 200);
   EXPECT_NE(metrics.body.find("\nsparseview_renders_in_flight 0\n"), std::string::npos)
       << metrics.body;
