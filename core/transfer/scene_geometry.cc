@@ -277,15 +277,12 @@ class LazyPairs {
   const PairGeometry& Get(int k) const {
     Slot& s = slots_[size_t(k)];
     std::call_once(s.once, [&] {
-      const auto t0 = std::chrono::steady_clock::now();
       const PairKey& key = keys_[size_t(k)];
       s.pair.view_a = key.view_a;
       s.pair.view_b = key.view_b;
       ComputePair(points_[size_t(key.view_a)], points_[size_t(key.view_b)],
                   ids_[size_t(key.view_a)], ids_[size_t(key.view_b)], options_, &s.pair,
                   &s.warnings);
-      s.ms =
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       s.done.store(true, std::memory_order_release);
     });
     return s.pair;
@@ -293,7 +290,6 @@ class LazyPairs {
 
   bool Fitted(int k) const { return slots_[size_t(k)].done.load(std::memory_order_acquire); }
   const std::vector<std::string>& WarningsOf(int k) const { return slots_[size_t(k)].warnings; }
-  double MsOf(int k) const { return slots_[size_t(k)].ms; }
 
  private:
   struct Slot {
@@ -301,7 +297,6 @@ class LazyPairs {
     std::atomic<bool> done{false};
     PairGeometry pair;
     std::vector<std::string> warnings;
-    double ms = 0.0;
   };
   SceneGeometryOptions options_;
   std::vector<std::vector<ViewPoint>> points_;
@@ -360,14 +355,6 @@ std::vector<std::string> SceneGeometry::Warnings() const {
     if (pairs_->Fitted(k))
       out.insert(out.end(), pairs_->WarningsOf(k).begin(), pairs_->WarningsOf(k).end());
   return out;
-}
-
-double SceneGeometry::FitMs() const {
-  double ms = 0.0;
-  if (!pairs_) return ms;
-  for (int k = 0; k < static_cast<int>(pairs_->keys().size()); ++k)
-    if (pairs_->Fitted(k)) ms += pairs_->MsOf(k);
-  return ms;
 }
 
 SceneGeometry ComputeSceneGeometry(const Scene& scene, const SceneGeometryOptions& options) {

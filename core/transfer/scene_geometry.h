@@ -120,8 +120,6 @@ struct SceneGeometry {
   std::vector<const PairGeometry*> FittedPairs() const;
   // The warnings of the pairs fitted so far, in pair order.
   std::vector<std::string> Warnings() const;
-  // Milliseconds spent fitting pairs so far (summed over threads).
-  double FitMs() const;
 
  private:
   friend SceneGeometry ComputeSceneGeometry(const Scene& scene,

@@ -12,7 +12,7 @@
 //   For the mesh module, from a TransferResult:
 //     r.points[i]           transferred position (homogeneous and pixels), sigma, candidates
 //     r.sources[k]          F_novel_from_src and both epipoles (homogeneous) per used source view
-//     g.pairs[..].points    per-pair epipolar residuals (T-junction detection)
+//     g.FindPair(a, b)->points  per-pair epipolar residuals (T-junction detection)
 //     TransferCorrespondence(r, g, src, x_src, other, x_other)  any (x_src, x_other) pair, e.g.
 //                           a T-junction and the support/epipolar-line intersection (sec. 5.3.1)
 //
