@@ -1,7 +1,6 @@
 #include "core/colmap/colmap_import.h"
 
 #include <algorithm>
-#include <cctype>
 #include <cstdio>
 #include <map>
 #include <opencv2/imgproc.hpp>
@@ -12,6 +11,7 @@
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "core/util/strings.h"
 
 namespace sv::colmap {
 namespace fs = std::filesystem;
@@ -99,9 +99,7 @@ ImportedScene ImportModel(const fs::path& model_dir, const fs::path& images_dir,
     SceneView view;
     view.width = w;
     view.height = h;
-    std::string ext = fs::path(im.name).extension().string();
-    for (char& c : ext)
-      c = char(std::tolower(static_cast<unsigned char>(c)));
+    std::string ext = AsciiLower(fs::path(im.name).extension().string());
     if (ext == ".jpeg") ext = ".jpg";
     char name[32];
     std::snprintf(name, sizeof(name), "%03zu", v);

@@ -5,7 +5,6 @@
 #include <dlfcn.h>
 
 #include <array>
-#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -13,17 +12,12 @@
 #include <sstream>
 
 #include "core/util/error.h"
+#include "core/util/strings.h"
 
 namespace sv::render {
 namespace {
 
 thread_local GlContext* t_current = nullptr;
-
-std::string ToLower(std::string s) {
-  for (char& c : s)
-    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
 
 bool HasToken(const char* list, std::string_view token) {
   if (list == nullptr) return false;
@@ -47,7 +41,7 @@ void QueryInfo(const GlApi& gl, GlContextInfo* info) {
   info->renderer = str(GL_RENDERER);
   info->version = str(GL_VERSION);
   info->glsl_version = str(GL_SHADING_LANGUAGE_VERSION);
-  const std::string r = ToLower(info->renderer);
+  const std::string r = AsciiLower(info->renderer);
   info->software = r.find("llvmpipe") != std::string::npos ||
                    r.find("softpipe") != std::string::npos || r.find("swrast") != std::string::npos;
   gl.GetIntegerv(GL_MAX_SAMPLES, &info->max_samples);

@@ -11,6 +11,7 @@
 #include "core/scene/scene_io.h"
 #include "core/util/error.h"
 #include "core/util/fs.h"
+#include "core/util/strings.h"
 #include "core/vgg/vgg_text.h"
 
 namespace sv::vgg {
@@ -22,12 +23,6 @@ constexpr std::string_view kNviewCorners = "nview-corners";
 constexpr std::string_view kNviewLines = "nview-lines";
 // Image formats that sv::LoadScene decodes (it sniffs the content, the extension only picks files).
 constexpr std::string_view kImageExtensions[] = {".pgm", ".ppm", ".pnm", ".jpg", ".jpeg", ".png"};
-
-std::string Lower(std::string s) {
-  for (char& c : s)
-    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
 
 bool EndsWith(std::string_view s, std::string_view suffix) {
   return s.size() >= suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
@@ -342,7 +337,7 @@ ImportedScene ReadVggDirectory(const fs::path& dir, const ImportOptions& options
   // Images.
   std::vector<fs::path> images;
   for (const auto& f : ListFiles(dir_images)) {
-    const std::string ext = Lower(f.extension().string());
+    const std::string ext = AsciiLower(f.extension().string());
     if (std::find(std::begin(kImageExtensions), std::end(kImageExtensions), ext) !=
         std::end(kImageExtensions))
       images.push_back(f);
@@ -373,7 +368,7 @@ ImportedScene ReadVggDirectory(const fs::path& dir, const ImportOptions& options
                          Fmt(xmax) + "], y in [" + Fmt(lo) + ", " + Fmt(ymax) +
                          "], top-left pixel centre at (0, 0)); is it the right image?");
     }
-    std::string ext = Lower(views[v].image.extension().string());
+    std::string ext = AsciiLower(views[v].image.extension().string());
     if (ext == ".jpeg") ext = ".jpg";
     char name[32];
     std::snprintf(name, sizeof(name), "%03zu", v);

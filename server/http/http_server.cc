@@ -23,6 +23,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "core/util/strings.h"
 #include "server/http/log.h"
 #include "server/http/request_head.h"
 #include "server/http/scene_store.h"
@@ -224,9 +225,7 @@ class Session : public std::enable_shared_from_this<Session> {
     if (Service::SpoolsToFile(match_))
       deadline_ = header_done_at_ + Seconds(opts().upload_timeout_s);
     if (!has_body) return Dispatch();
-    std::string expect(req_.Header("expect"));
-    std::transform(expect.begin(), expect.end(), expect.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    const std::string expect = AsciiLower(std::string(req_.Header("expect")));
     if (expect == "100-continue") {
       stream_.expires_after(Seconds(opts().write_timeout_s));
       net::async_write(stream_, net::buffer(kContinue, std::strlen(kContinue)),
