@@ -10,6 +10,7 @@
 #include <iostream>
 #include <map>
 
+#include "core/pipeline/novel_view.h"
 #include "core/scene/scene_io.h"
 #include "core/transfer/scene_geometry.h"
 #include "core/views/self_calibration.h"
@@ -167,19 +168,15 @@ void AddInfoCommand(CLI::App& app) {
     const Scene scene = LoadScene(args->scene_dir);  // Images decoded: validated completely.
     nlohmann::json s = Summary(scene);
     const bool residuals = cmd->count("--residuals") > 0;
-    std::size_t observations = 0;
-    for (const SceneView& v : scene.views)
-      observations += v.points.size();
     // A bundle adjustment over every view (and, with --residuals, every pair's fit): seconds for
     // a house, a minute or more for 50 views of thousands of points. Say so before the wait.
-    if (scene.views.size() > 6 || observations > 5000)
-      std::fprintf(
-          stderr, "info: the self-calibration of %zu views (%zu point observations)%s...\n",
-          scene.views.size(), observations, residuals ? " and every pair's epipolar geometry" : "");
+    if (!PrecomputeWhole(scene))
+      std::fprintf(stderr,
+                   "info: the self-calibration of %zu views (%zu point observations)%s...\n",
+                   scene.views.size(), scene.NumObservations(),
+                   residuals ? " and every pair's epipolar geometry" : "");
     // Without --residuals only the pairs the self-calibration uses are fitted.
-    SceneGeometryOptions geometry_options;
-    geometry_options.eager = residuals;
-    const SceneGeometry g = ComputeSceneGeometry(scene, geometry_options);
+    const SceneGeometry g = ComputeSceneGeometry(scene, {.eager = residuals});
     if (residuals) s["epipolar"] = Residuals(g, args->residuals < 0 ? 10 : args->residuals);
     s["self_calibration"] = views::SelfCalibrationToJson(views::SelfCalibrate(scene, g));
     if (args->json) {

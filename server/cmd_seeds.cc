@@ -40,9 +40,8 @@ struct SeedsArgs {
 
 void RunViewSpec(const SeedsArgs& a, const Scene& scene) {
   const views::ViewRequest request = ReadViewRequest(a.view_spec, scene, a.sources);
-  SceneGeometryOptions lazy;
-  lazy.eager = false;  // Only the pairs the request uses.
-  const SceneGeometry geometry = ComputeSceneGeometry(scene, lazy);
+  // Only the pairs the request uses.
+  const SceneGeometry geometry = ComputeSceneGeometry(scene, {.eager = false});
   const views::CalibrationCache calibrations;
   const views::ViewSeeds s = views::SeedsForView({scene, geometry, calibrations}, request);
   WriteFileAtomic(a.out, s.document.dump(1) + "\n");

@@ -27,9 +27,8 @@ void RunTransfer(const TransferArgs& a) {
   LoadSceneOptions lo;
   lo.decode_images = false;  // The transfer needs points only.
   const Scene scene = LoadScene(a.scene_dir, lo);
-  SceneGeometryOptions lazy;
-  lazy.eager = false;  // Only the pairs the request uses.
-  const SceneGeometry geometry = ComputeSceneGeometry(scene, lazy);
+  // Only the pairs the request uses.
+  const SceneGeometry geometry = ComputeSceneGeometry(scene, {.eager = false});
   nlohmann::json body;
   try {
     body = ParseJsonText(ReadFile(a.seeds));

@@ -252,9 +252,7 @@ DensifyReport DensifyScene(Scene* scene, const std::vector<std::vector<ViewPoint
   const auto start = SteadyClock::now();
   // Lazy: only the pairs among the views taking part are fitted (and the third views' pairs
   // with them that a prediction asks for).
-  SceneGeometryOptions geometry_options;
-  geometry_options.eager = false;
-  const SceneGeometry geometry = ComputeSceneGeometry(*scene, geometry_options);
+  const SceneGeometry geometry = ComputeSceneGeometry(*scene, {.eager = false});
   DensifyReport report;
   const size_t n = scene->views.size();
   std::vector<cv::Mat> grey(n);

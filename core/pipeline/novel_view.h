@@ -68,6 +68,19 @@ struct PrecomputeOptions {
   }
 };
 
+// Scenes of up to kWholeSceneViews views and kWholeSceneObservations point observations are worth
+// precomputing whole at load (every pair's geometry, every source subset's meshes, the textures
+// and the self-calibration), so that no request waits; larger ones compute each part on first
+// use (a request pays for the pairs, meshes and textures of the views it uses, once). The demo (3
+// views, 160 observations), the 5-view house (300) and Merton (3 views, about 1,700) are whole; 6
+// views of 5,000 points each spent minutes at load in 57 subsets' meshes.
+inline constexpr int kWholeSceneViews = 6;
+inline constexpr std::size_t kWholeSceneObservations = 5000;
+inline bool PrecomputeWhole(const Scene& scene) {
+  return int(scene.views.size()) <= kWholeSceneViews &&
+         scene.NumObservations() <= kWholeSceneObservations;
+}
+
 // One source view's mesh for one set of used source views: what is triangulated is the view's
 // points that are seen in at least one OTHER used view (only those can be transferred; a triangle
 // with a corner the transfer cannot place would leave a hole), its edges between them as

@@ -21,6 +21,13 @@ size_t Scene::NumScenePoints() const {
   return static_cast<size_t>(std::unique(ids.begin(), ids.end()) - ids.begin());
 }
 
+size_t Scene::NumObservations() const {
+  size_t n = 0;
+  for (const auto& v : views)
+    n += v.points.size();
+  return n;
+}
+
 std::vector<int> Scene::SharedPointCounts() const {
   const size_t n = views.size();
   std::vector<std::pair<PointId, size_t>> seen;  // (id, view)

@@ -61,6 +61,8 @@ struct Scene {
 
   // Number of distinct point ids over all views.
   size_t NumScenePoints() const;
+  // Points summed over the views (a point seen in k views counts k times).
+  size_t NumObservations() const;
   // Ids seen in both views i and j, ascending.
   std::vector<PointId> SharedPoints(size_t i, size_t j) const;
   // How many ids each pair of views shares: element i * n + j (i < j; n views), all pairs in one

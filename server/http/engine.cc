@@ -186,21 +186,6 @@ std::unique_ptr<WorkerState> Engine::CreateWorkerState() const {
   return w;
 }
 
-// Scenes of up to this many views and point observations get every pair's geometry, every
-// source subset's meshes, the textures and the self-calibration at load; larger ones on first use
-// (a request pays for the pairs, meshes and textures of the views it uses, once). The demo (3
-// views, 160 observations), the 5-view house (300) and Merton (3 views, about 1,700) are eager; 6
-// views of 5,000 points each spent minutes at load in 57 subsets' meshes.
-constexpr int kEagerViews = 6;
-constexpr std::size_t kEagerObservations = 5000;
-
-bool EagerScene(const Scene& scene) {
-  std::size_t observations = 0;
-  for (const SceneView& v : scene.views)
-    observations += v.points.size();
-  return int(scene.views.size()) <= kEagerViews && observations <= kEagerObservations;
-}
-
 std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
   auto loaded = std::make_shared<LoadedScene>();
   auto state = std::make_shared<EngineSceneState>();
@@ -208,7 +193,7 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
   // mesh with all views, so that no request pays a tessellation; beyond that they are built for
   // the sets requests use, on first use, and cached.
   const int n = int(scene.views.size());
-  const bool eager = EagerScene(scene);
+  const bool eager = PrecomputeWhole(scene);
   PrecomputeOptions precompute;
   precompute.all_view_meshes = eager;
   precompute.geometry.eager = eager;
@@ -245,8 +230,8 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
         {"ok", nullptr},
         {"deferred", true},
         {"detail", "computed on the first camera, orbit or rectified view request (a scene of " +
-                       std::to_string(n) + " views; up to " + std::to_string(kEagerViews) +
-                       " views and " + std::to_string(kEagerObservations) +
+                       std::to_string(n) + " views; up to " + std::to_string(kWholeSceneViews) +
+                       " views and " + std::to_string(kWholeSceneObservations) +
                        " point observations it is computed at load)"}};
   }
   const double calibration_ms = MsSince(t0);

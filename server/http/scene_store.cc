@@ -32,6 +32,14 @@ std::string Errno() {
   return std::strerror(errno);
 }
 
+// A loaded scene without its pixels (they are the loaded scene's): what a version keeps.
+Scene MetadataOf(const Scene& scene) {
+  Scene meta = scene;
+  for (auto& v : meta.views)
+    v.pixels.release();
+  return meta;
+}
+
 }  // namespace
 
 bool IsValidSceneName(const std::string& name) {
@@ -280,9 +288,8 @@ SceneSnapshot SceneStore::OpenVersion(const std::string& name, const std::string
   Scene meta = LoadScene(dir, load);
   meta.dir = dir;
   if (full) {
-    *full = meta;
-    for (auto& view : meta.views)
-      view.pixels.release();  // The metadata copy shares nothing heavy.
+    *full = std::move(meta);
+    meta = MetadataOf(*full);
   }
   hold.fd = -1;
   return std::make_shared<SceneVersion>(name, dir, std::move(meta), fd);
@@ -357,9 +364,7 @@ SceneStore::Prepared SceneStore::LoadDir(const fs::path& dir, const fs::path& fi
   Scene scene = LoadScene(dir, options_.load);
   scene.dir = final_dir;
   Prepared p;
-  p.meta = scene;
-  for (auto& v : p.meta.views)
-    v.pixels.release();  // The metadata copy shares nothing heavy.
+  p.meta = MetadataOf(scene);
   p.loaded = prepare_(std::move(scene));
   return p;
 }
