@@ -95,6 +95,25 @@ void main() {
 }
 )";
 
+// One source (no composition between sources): the fill alone, with nothing the composition
+// needs (no quality, no depth key, one colour output). On llvmpipe the shader's arithmetic and
+// the depth write are a quarter of the fill's cost (sv_render_bench GlAgainstOpenCv).
+const char* kFillVertex = R"(
+in vec2 ndc;
+in vec3 q_in;
+noperspective out vec3 q;  // As kDrawVertex: affine in window coordinates, not `centroid`.
+void main() {
+  gl_Position = vec4(ndc, 0.0, 1.0);
+  q = q_in;
+}
+)";
+const char* kFillFragment = R"(
+uniform sampler2D source;
+noperspective in vec3 q;
+out vec4 color;
+void main() { color = vec4(texture(source, q.xy / q.z).rgb, 1.0); }
+)";
+
 // A full-screen triangle from gl_VertexID; no vertex buffer.
 const char* kFullScreenVertex = R"(
 void main() {
@@ -207,7 +226,8 @@ const char* TextureFilterName(TextureFilter filter) {
 }
 
 struct Renderer::Impl {
-  GlProgram draw_program, count_program;
+  GlProgram draw_program, fill_program, count_program;
+  GLint u_fill_source = -1;
   GLint u_source = -1, u_weight_by_sampling = -1;
   GLint u_depth_keys = -1, u_depth_lo = -1, u_depth_scale = -1, u_tolerance_px = -1,
         u_quality_ref = -1;
@@ -460,6 +480,9 @@ Renderer::Renderer(GlContext& context) : context_(context), impl_(std::make_uniq
   m.u_depth_scale = gl.GetUniformLocation(m.draw_program.id(), "depth_scale");
   m.u_tolerance_px = gl.GetUniformLocation(m.draw_program.id(), "tolerance_px");
   m.u_quality_ref = gl.GetUniformLocation(m.draw_program.id(), "quality_ref");
+  m.fill_program = BuildProgram("single-source fill", kFillVertex, kFillFragment,
+                                {{"ndc", kAttribNdc}, {"q_in", kAttribQ}}, {{"color", 0}});
+  m.u_fill_source = gl.GetUniformLocation(m.fill_program.id(), "source");
   m.count_program = BuildProgram("coverage count", kCountVertex, kCountFragment,
                                  {{"ndc", kAttribNdc}}, {{"count", 0}});
 
@@ -577,16 +600,23 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
   gl.Disable(GL_SCISSOR_TEST);
   if (samples > 1) gl.Enable(GL_MULTISAMPLE);
 
-  gl.UseProgram(m.draw_program.id());
-  gl.Uniform1i(m.u_source, 0);
-  gl.Uniform1i(m.u_weight_by_sampling, options.weight_by_sampling ? 1 : 0);
-  gl.Uniform1i(m.u_accumulate, accumulate ? 1 : 0);
-  gl.Uniform1f(m.u_blend_power, std::max(0.0f, options.blend_power));
+  // One source: the plain fill program, drawn straight into the output buffer when there is no
+  // multisample buffer to resolve (no blit).
+  const bool fill_only = num_sources <= 1;
+  const bool direct = fill_only && samples == 1;
   // Depth keys: nearest surface first, the better-sampled source within the tolerance.
   const bool depth_keys =
       options.composition == Composition::kBestQuality && options.depth_test && m.has_depth;
-  gl.Uniform1i(m.u_depth_keys, depth_keys ? 1 : 0);
-  {
+  if (fill_only) {
+    gl.UseProgram(m.fill_program.id());
+    gl.Uniform1i(m.u_fill_source, 0);
+  } else {
+    gl.UseProgram(m.draw_program.id());
+    gl.Uniform1i(m.u_source, 0);
+    gl.Uniform1i(m.u_weight_by_sampling, options.weight_by_sampling ? 1 : 0);
+    gl.Uniform1i(m.u_accumulate, accumulate ? 1 : 0);
+    gl.Uniform1f(m.u_blend_power, std::max(0.0f, options.blend_power));
+    gl.Uniform1i(m.u_depth_keys, depth_keys ? 1 : 0);
     const float tol = std::max(0.0f, plan.depth_tolerance_px);
     const float lo = m.depth_lo - 1.0f, hi = m.depth_hi + 3.0f * std::max(1.0f, tol) + tol + 1.0f;
     gl.Uniform1f(m.u_depth_lo, lo);
@@ -622,7 +652,7 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
                        GL_COLOR_BUFFER_BIT, GL_NEAREST);
   };
   auto begin_pass = [&] {
-    gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, m.ms_fbo.id());
+    gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, direct ? m.out_fbo.id() : m.ms_fbo.id());
     gl.DrawBuffers(1, color_only);
     gl.ClearBufferfv(GL_COLOR, 0, zero);
     if (depth_stencil) gl.ClearBufferfi(GL_DEPTH_STENCIL, 0, 1.0f, 0);
@@ -710,12 +740,14 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
         draw_source(r);  // One source: painter's order.
     }
     gl.Disable(GL_STENCIL_TEST);
-    // Resolve straight into the output buffer: premultiplied, fixed after readback.
-    gl.BindFramebuffer(GL_READ_FRAMEBUFFER, m.ms_fbo.id());
-    gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, m.out_fbo.id());
-    gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
-    gl.DrawBuffers(1, color_only);
-    blit();
+    if (!direct) {
+      // Resolve straight into the output buffer: premultiplied, fixed after readback.
+      gl.BindFramebuffer(GL_READ_FRAMEBUFFER, m.ms_fbo.id());
+      gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, m.out_fbo.id());
+      gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
+      gl.DrawBuffers(1, color_only);
+      blit();
+    }
     if (options.read_depth && depth_stencil) {
       if (!m.depth_rb || m.depth_width != plan.width || m.depth_height != plan.height) {
         AllocRenderbuffer(&m.depth_rb, GL_DEPTH24_STENCIL8, 1, plan.width, plan.height);
