@@ -24,7 +24,7 @@ target_compile_definitions(sv_pipeline_bench PRIVATE SV_DEFAULT_DATA_DIR="${SPAR
 # What no source sees in a leave-one-out view of a synthetic scene (issue 12): the bound on what
 # any composition of the sources can draw there.
 add_executable(sv_unseen_surface unseen_surface.cc)
-target_link_libraries(sv_unseen_surface PRIVATE sv_synth opencv_imgproc opencv_imgcodecs
+target_link_libraries(sv_unseen_surface PRIVATE sv_synth sv_eval opencv_imgproc opencv_imgcodecs
                       CLI11::CLI11 sv_warnings)
 
 # Speed against error (issue 17): every transfer method, render setting and peer on one

@@ -172,13 +172,18 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// Args: width, height, sources, composition.
+// Args: width, height, sources, composition, interactive (the request mode's settings: no MSAA,
+// bilinear; else the defaults).
 void BM_Render(benchmark::State& state) {
   Fixture& f = Fixture::Get();
   const int width = static_cast<int>(state.range(0)), height = static_cast<int>(state.range(1));
   const int sources = static_cast<int>(state.range(2));
   RenderOptions options;
   options.composition = static_cast<Composition>(state.range(3));
+  if (state.range(4) != 0) {
+    options.msaa_samples = 1;
+    options.filter = TextureFilter::kBilinear;
+  }
   const RenderPlan plan = MakePlan(width, height, sources);
   f.renderer->Render(plan, *f.textures, options);  // Warm-up: allocations, shader variants.
   std::vector<double> vertices, draw, readback, total, cpu;
@@ -210,8 +215,9 @@ void RenderArgs(benchmark::internal::Benchmark* b) {
       for (Composition c :
            {Composition::kBestQuality, Composition::kBlend, Composition::kSourcePriority}) {
         if (sources == 1 && c != Composition::kBestQuality) continue;  // All the same for one.
-        b->Args({w, h, sources, static_cast<long>(c)});
+        b->Args({w, h, sources, static_cast<long>(c), 0});
       }
+      if (sources > 1) b->Args({w, h, sources, static_cast<long>(Composition::kBlend), 1});
     }
   }
 }

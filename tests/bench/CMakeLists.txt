@@ -17,3 +17,11 @@ set_tests_properties(report_speed_vs_error_quick PROPERTIES
   FIXTURES_SETUP speed_vs_error_report LABELS report TIMEOUT 120)
 set_tests_properties(report_speed_vs_error_check report_speed_vs_error_check_catches_mistakes
   PROPERTIES FIXTURES_REQUIRED speed_vs_error_report LABELS report TIMEOUT 60)
+
+# Where a leave-one-out render's errors lie (bench/unseen_surface.cc --renders): the demo scene
+# evaluated, then the attribution's per-view hull and gross share must be eval's own to the pixel
+# (same hull, same gross count), and its class shares must add up to the whole. Label: report.
+add_test(NAME report_unseen_surface_matches_eval
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/unseen_surface_matches_eval.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/unseen_surface)
+set_tests_properties(report_unseen_surface_matches_eval PROPERTIES LABELS report TIMEOUT 180)
