@@ -43,6 +43,7 @@ struct RenderArgs {
   std::string background = "0,0,0";
   bool no_tjunctions = false;
   bool interactive = false;
+  std::vector<int> draw_sources;
 };
 
 void RunRender(const RenderArgs& a) {
@@ -57,6 +58,7 @@ void RunRender(const RenderArgs& a) {
   if (!a.method.empty()) nv.transfer.method = ParseTransferMethod(a.method, "--method");
   nv.transfer.sources = a.sources;
   nv.tjunctions = !a.no_tjunctions;
+  nv.draw_sources = a.draw_sources;
   NovelViewOutputOptions out_opt;
   out_opt.overlay = render::ParseOverlaySet(a.overlay, "--overlay");
   out_opt.render.composition = render::ParseComposition(a.composition, "--composition");
@@ -209,6 +211,10 @@ void AddRenderCommand(CLI::App& app) {
                   "JPEG background for uncovered pixels: r,g,b or #rrggbb")
       ->capture_default_str();
   cmd->add_flag("--no-tjunctions", args->no_tjunctions, "skip T-junction recovery (comparisons)");
+  cmd->add_option("--draw-sources", args->draw_sources,
+                  "draw only these of the views the transfer uses, e.g. 0 (one source's triangles, "
+                  "with --overlay triangles; comparisons)")
+      ->delimiter(',');
   cmd->callback([args] { RunRender(*args); });
 }
 

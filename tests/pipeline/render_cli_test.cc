@@ -90,6 +90,28 @@ TEST_P(RenderCli, JpegOfAnotherSizeWithOverlays) {
   EXPECT_GT(c[0] + c[1] + c[2], 3 * 240);
 }
 
+// --draw-sources: one of the transfer's views drawn alone (the others still transfer).
+TEST_P(RenderCli, DrawsOnlyTheGivenSources) {
+  const std::string gl = GetParam();
+  const fs::path both = Out(gl + "_both.json"), one = Out(gl + "_one.json");
+  const auto r = RunCli({"render", Scene().string(), "--seeds", Seeds().string(), "--out",
+                         Out(gl + "_both.png").string(), "--report", both.string(), "--sources",
+                         "0,1", "--gl", gl});
+  if (r.exit_code == 2 && r.err.find("no OpenGL context") != std::string::npos)
+    GTEST_SKIP() << gl << " unavailable: " << r.err;
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto r1 = RunCli({"render", Scene().string(), "--seeds", Seeds().string(), "--out",
+                          Out(gl + "_one.png").string(), "--report", one.string(), "--sources",
+                          "0,1", "--draw-sources", "1", "--gl", gl});
+  ASSERT_EQ(r1.exit_code, 0) << r1.err;
+  const nlohmann::json a = ReadJson(both), b = ReadJson(one);
+  ASSERT_EQ(a["sources_plan"].size(), 2u) << a["sources_plan"];
+  ASSERT_EQ(b["sources_plan"].size(), 1u) << b["sources_plan"];
+  EXPECT_EQ(b["sources_plan"][0]["view"].get<int>(), 1);
+  EXPECT_EQ(b["sources_plan"][0]["drawn"], a["sources_plan"][1]["drawn"]);
+  EXPECT_EQ(b["views_used"], a["views_used"]);  // The transfer is the same.
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, RenderCli, ::testing::Values("egl", "osmesa"));
 
 TEST(RenderCliRefusals, BadInputExitsTwoAndWritesNothing) {
@@ -103,10 +125,14 @@ TEST(RenderCliRefusals, BadInputExitsTwoAndWritesNothing) {
     std::string message;
   };
   const std::vector<Case> cases = {
-      {{"--size", "12x"}, "--size"},     {{"--size", "0x10"}, "--size"},
-      {{"--gl", "vulkan"}, "--gl"},      {{"--overlay", "triangles,sparkles"}, "sparkles"},
-      {{"--sources", "0,9"}, "9"},       {{"--method", "magic"}, "--method"},
+      {{"--size", "12x"}, "--size"},
+      {{"--size", "0x10"}, "--size"},
+      {{"--gl", "vulkan"}, "--gl"},
+      {{"--overlay", "triangles,sparkles"}, "sparkles"},
+      {{"--sources", "0,9"}, "9"},
+      {{"--method", "magic"}, "--method"},
       {{"--quality", "0"}, "--quality"},
+      {{"--sources", "0,1", "--draw-sources", "2"}, "draw source 2"},
   };
   for (const Case& c : cases) {
     std::vector<std::string> args = {"render", scene.string(), "--seeds",
