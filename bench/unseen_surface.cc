@@ -11,6 +11,7 @@
 //   build/bin/sv_unseen_surface [--preset house-occluded] [--views 3] [--sources others|adjacent]
 //                               [--renders EVAL_DIR]
 #include <CLI/CLI.hpp>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -84,11 +85,9 @@ int main(int argc, char** argv) {
     constexpr int kClasses = 4;
     const char* class_names[kClasses] = {"background", "seen by 2+ sources", "seen by 1 source",
                                          "seen by none"};
-    struct Errors {
-      long px[kClasses] = {}, gross[kClasses] = {};
-      double sse[kClasses] = {};
-    };
-    std::vector<std::pair<int, Errors>> attributed;
+    // Per view with a render: eval's score of each class's pixels (their share of the gross
+    // pixels and of the squared error follow from it).
+    std::vector<std::pair<int, std::array<sv::eval::ImageScore, kClasses>>> attributed;
     std::printf(
         "| view | sources | hull px | background | seen by a source | seen by one | seen by none "
         "|\n");
@@ -117,20 +116,19 @@ int main(int argc, char** argv) {
       const cv::Mat inside = sv::eval::HullMask(shared, view.camera.width, view.camera.height);
       cv::Mat shown = view.render.image.clone();
       const Eigen::Matrix3d K_inv = view.camera.K.inverse();
-      cv::Mat render, render_grey, truth_grey = sv::eval::ToGrey(view.render.image);
+      cv::Mat render;
       if (!renders.empty()) {
         // Views eval did not render (its --views) are left out of the attribution.
         const auto file = std::filesystem::path(renders) / ("view_" + std::to_string(k) + ".png");
         if (std::filesystem::exists(file)) {
           render = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
-          if (render.type() != CV_8UC4 || render.size() != truth_grey.size())
-            throw std::runtime_error(file.string() + ": not a " + std::to_string(truth_grey.cols) +
-                                     "x" + std::to_string(truth_grey.rows) +
+          if (render.type() != CV_8UC4 || render.size() != inside.size())
+            throw std::runtime_error(file.string() + ": not a " + std::to_string(inside.cols) +
+                                     "x" + std::to_string(inside.rows) +
                                      " RGBA render of this view (sparseview eval --out)");
-          render_grey = sv::eval::ToGrey(render);
         }
       }
-      Errors errors;
+      cv::Mat class_of = cv::Mat::zeros(inside.size(), CV_8U);  // Class + 1 inside the hull.
       long total = 0, background = 0, seen = 0, seen_once = 0, unseen = 0;
       for (int y = 0; y < inside.rows; ++y)
         for (int x = 0; x < inside.cols; ++x) {
@@ -155,15 +153,7 @@ int main(int argc, char** argv) {
             }
             cls = by >= 2 ? 1 : by == 1 ? 2 : 3;
           }
-          if (render.empty()) continue;
-          ++errors.px[cls];
-          if (render.at<cv::Vec4b>(y, x)[3] == 0) {
-            ++errors.gross[cls];  // Uncovered: gross, and not in PSNR.
-            continue;
-          }
-          const double e = double(render_grey.at<uchar>(y, x)) - truth_grey.at<uchar>(y, x);
-          errors.sse[cls] += e * e;
-          if (std::abs(e) > sv::eval::kDefaultGrossGrey) ++errors.gross[cls];
+          class_of.at<uchar>(y, x) = uchar(cls + 1);
         }
       std::string names;
       for (int v : src)
@@ -172,7 +162,14 @@ int main(int argc, char** argv) {
                   total, 100.0 * double(background) / double(total),
                   100.0 * double(seen) / double(total), 100.0 * double(seen_once) / double(total),
                   100.0 * double(unseen) / double(total));
-      if (!render.empty()) attributed.emplace_back(k, errors);
+      if (!render.empty()) {
+        std::array<sv::eval::ImageScore, kClasses> scores;
+        for (int c = 0; c < kClasses; ++c) {
+          const cv::Mat mask = class_of == c + 1;
+          scores[size_t(c)] = sv::eval::ScoreImage(render, view.render.image, mask);
+        }
+        attributed.emplace_back(k, scores);
+      }
       if (!out.empty())
         cv::imwrite(
             (std::filesystem::path(out) / ("unseen_" + std::to_string(k) + ".png")).string(),
@@ -191,16 +188,16 @@ int main(int argc, char** argv) {
       for (const auto& [k, e] : attributed) {
         long px = 0, gross = 0;
         double sse = 0;
-        for (int c = 0; c < kClasses; ++c)
-          px += e.px[c], gross += e.gross[c], sse += e.sse[c];
+        for (const auto& c : e)
+          px += c.hull_px, gross += c.gross_px, sse += c.sse;
         std::printf("| %d | all (%ld px) | 100%% | %.2f%% | 100%% | 100%% |\n", k, px,
                     100.0 * double(gross) / double(std::max(1L, px)));
         for (int c = 0; c < kClasses; ++c)
           std::printf("| %d | %s | %.2f%% | %.2f%% | %.1f%% | %.1f%% |\n", k, class_names[c],
-                      100.0 * double(e.px[c]) / double(std::max(1L, px)),
-                      100.0 * double(e.gross[c]) / double(std::max(1L, e.px[c])),
-                      100.0 * double(e.gross[c]) / double(std::max(1L, gross)),
-                      100.0 * e.sse[c] / std::max(1e-9, sse));
+                      100.0 * double(e[size_t(c)].hull_px) / double(std::max(1L, px)),
+                      100.0 * e[size_t(c)].gross,
+                      100.0 * double(e[size_t(c)].gross_px) / double(std::max(1L, gross)),
+                      100.0 * e[size_t(c)].sse / std::max(1e-9, sse));
       }
     }
   } catch (const std::exception& e) {

@@ -8,7 +8,7 @@ target_compile_definitions(sv_testing PRIVATE SV_DEFAULT_DATA_DIR="${SPARSEVIEW_
                                               SV_DEFAULT_BIN="$<TARGET_FILE:sparseview>")
 
 # One folder per core module, mirroring core/.
-foreach(module IN ITEMS util scene synth vgg geometry transfer matching plan mesh render codec pipeline
+foreach(module IN ITEMS util scene synth vgg geometry transfer matching plan mesh render codec eval pipeline
                        server)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})

@@ -91,6 +91,8 @@ ImageScore ScoreImage(const cv::Mat& render_bgra, const cv::Mat& truth, const cv
       if (std::abs(e) > gross_grey) ++gross;
     }
   }
+  s.gross_px = gross;
+  s.sse = sse;
   if (s.hull_px > 0) {
     s.coverage = double(s.covered_px) / double(s.hull_px);
     s.gross = double(gross) / double(s.hull_px);

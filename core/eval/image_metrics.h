@@ -35,7 +35,9 @@ struct ImageScore {
   double psnr_db = 0.0;   // over covered hull pixels (0 when none)
   double ssim = 0.0;      // over covered hull pixels (0 when none)
   double gross = 0.0;     // (uncovered + |error| > gross_grey) / hull
+  long gross_px = 0;      // ... its numerator
   double mean_abs_grey = 0.0;
+  double sse = 0.0;  // Sum of squared grey errors over covered hull pixels (PSNR's numerator).
 };
 
 // `render_bgra`: CV_8UC4 (straight alpha, 0 = uncovered); `truth`: the real image (any of the

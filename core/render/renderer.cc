@@ -96,17 +96,9 @@ void main() {
 )";
 
 // One source (no composition between sources): the fill alone, with nothing the composition
-// needs (no quality, no depth key, one colour output). On llvmpipe the shader's arithmetic and
-// the depth write are a quarter of the fill's cost (sv_render_bench GlAgainstOpenCv).
-const char* kFillVertex = R"(
-in vec2 ndc;
-in vec3 q_in;
-noperspective out vec3 q;  // As kDrawVertex: affine in window coordinates, not `centroid`.
-void main() {
-  gl_Position = vec4(ndc, 0.0, 1.0);
-  q = q_in;
-}
-)";
+// needs (no quality, no depth key, one colour output); kDrawVertex feeds it. On llvmpipe the
+// shader's arithmetic and the depth write are a quarter of the fill's cost (sv_render_bench
+// GlAgainstOpenCv).
 const char* kFillFragment = R"(
 uniform sampler2D source;
 noperspective in vec3 q;
@@ -480,8 +472,13 @@ Renderer::Renderer(GlContext& context) : context_(context), impl_(std::make_uniq
   m.u_depth_scale = gl.GetUniformLocation(m.draw_program.id(), "depth_scale");
   m.u_tolerance_px = gl.GetUniformLocation(m.draw_program.id(), "tolerance_px");
   m.u_quality_ref = gl.GetUniformLocation(m.draw_program.id(), "quality_ref");
-  m.fill_program = BuildProgram("single-source fill", kFillVertex, kFillFragment,
-                                {{"ndc", kAttribNdc}, {"q_in", kAttribQ}}, {{"color", 0}});
+  m.fill_program = BuildProgram("single-source fill", kDrawVertex, kFillFragment,
+                                {{"ndc", kAttribNdc},
+                                 {"q_in", kAttribQ},
+                                 {"quality_in", kAttribQuality},
+                                 {"det_in", kAttribDet},
+                                 {"depth_in", kAttribDepth}},
+                                {{"color", 0}});
   m.u_fill_source = gl.GetUniformLocation(m.fill_program.id(), "source");
   m.count_program = BuildProgram("coverage count", kCountVertex, kCountFragment,
                                  {{"ndc", kAttribNdc}}, {{"count", 0}});
