@@ -45,6 +45,8 @@ struct EvalArgs {
   std::string filter = "auto";
   std::string composition = "blend";
   bool no_groups = false;
+  bool no_align = false;
+  bool no_decals = false;
   double replan_below = -1, replan_min = -1, place_min = -1;
   float blend_power = 1.0f;
   bool interactive = false;
@@ -94,6 +96,8 @@ void RunEval(const EvalArgs& a) {
   // Each view is rendered from the others: no mesh for the set of all views, no pair unused.
   PrecomputeOptions precompute = PrecomputeOptions::OnDemand();
   precompute.planar_groups = !a.no_groups;
+  precompute.align_groups = !a.no_align;
+  precompute.decal_points = !a.no_decals;
   precompute.keep_all_points = a.keep_all_points;
   if (a.replan_below >= 0) precompute.consistency.replan_below = a.replan_below;
   if (a.replan_min >= 0) precompute.consistency.replan_min = a.replan_min;
@@ -141,14 +145,18 @@ void RunEval(const EvalArgs& a) {
       s.refused ? (", " + std::to_string(s.refused) + " refused").c_str() : "");
   if (!a.out.empty()) {
     for (const eval::ViewEvaluation& v : report.views)
-      if (v.error.empty())
+      if (v.error.empty()) {
         WriteBytes(out / ("view_" + std::to_string(v.view) + ".png"), codec::EncodeImage(v.render));
+        WriteFileAtomic(out / ("seeds_" + std::to_string(v.view) + ".json"),
+                        v.seeds_document.dump(1) + "\n");
+      }
     const cv::Mat sheet = eval::ContactSheet(scene, report, a.panel_width);
     cv::Mat bgra;
     cv::cvtColor(sheet, bgra, cv::COLOR_BGR2BGRA);
     WriteBytes(out / "contact_sheet.png", codec::EncodeImage(bgra));
     WriteFileAtomic(out / "eval.json", eval::ReportToJson(report).dump(2) + "\n");
-    std::printf("wrote %s/eval.json, contact_sheet.png and the renders\n", a.out.c_str());
+    std::printf("wrote %s/eval.json, contact_sheet.png, the renders and their seeds\n",
+                a.out.c_str());
   }
 }
 
@@ -173,7 +181,8 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_option("--views", args->views, "views to evaluate, e.g. 0,2 (default: all)")
       ->delimiter(',');
   cmd->add_option("--out", args->out,
-                  "directory for eval.json, contact_sheet.png and the renders (view_K.png)");
+                  "directory for eval.json, contact_sheet.png, the renders (view_K.png) and their "
+                  "seeds (seeds_K.json, for sparseview render --seeds)");
   cmd->add_option("--method", args->method,
                   "transfer method: all-seeds (default), paper, epipolar");
   auto* msaa =
@@ -200,6 +209,12 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_flag("--no-groups", args->no_groups,
                 "fill every triangle by its own map, not one homography per planar group "
                 "(comparisons)");
+  cmd->add_flag("--no-align", args->no_align,
+                "fill planar groups by the fit to their corners, not by their planes aligned on "
+                "their pixels (comparisons)");
+  cmd->add_flag("--no-decals", args->no_decals,
+                "leave out the points only one source shows even where two of their edges end on "
+                "one planar group (comparisons)");
   cmd->add_option("--replan-below", args->replan_below,
                   "plane selection: own consistency below which other planes are tried "
                   "(comparisons)");

@@ -144,6 +144,7 @@ LeaveOneOutReport EvaluateLeaveOneOut(const Scene& scene, const ScenePrecomputat
             LeaveOneOutSeeds(scene, k, e.sources, options.seed_fraction, options.min_seeds,
                              options.seed + std::uint64_t(k), &e.shared_points);
         e.seeds = int(seeds["seeds"].size());
+        e.seeds_document = seeds;
         NovelViewOptions nv = options.novel;
         nv.transfer.sources = e.sources;
         nv.width = nv.height = 0;

@@ -49,6 +49,7 @@ struct ViewEvaluation {
   std::vector<int> sources;
   int shared_points = 0;  // Points of the view that its sources can transfer.
   int seeds = 0;
+  nlohmann::json seeds_document;  // The seeds it was rendered from (`sparseview render --seeds`).
   ImageScore score;
   TriangleCounts triangles;
   double request_ms = 0.0;  // transfer + plan + draw + readback.

@@ -5,6 +5,7 @@
 find_package(CGAL REQUIRED)
 sv_add_library(sv_mesh
   SOURCES tessellation.cc oriented_epipole.cc visibility_order.cc triangle_homography.cc
-          tjunction.cc plan_builder.cc photo_consistency.cc planar_groups.cc
-  DEPS sv_scene sv_plan sv_util Eigen3::Eigen opencv_core
+          tjunction.cc plan_builder.cc photo_consistency.cc planar_groups.cc group_alignment.cc
+          decal_points.cc
+  DEPS sv_scene sv_plan sv_util Eigen3::Eigen opencv_core opencv_imgproc
   PRIVATE_DEPS CGAL::CGAL)

@@ -37,7 +37,8 @@
 namespace sv::mesh {
 
 struct ConsistencyPartner {
-  cv::Mat grey;  // CV_8U image of the partner view w.
+  int view = -1;  // The partner view w (scene index).
+  cv::Mat grey;   // CV_8U image of the partner view w.
   // x_w ~ ... : F_w_from_v (x_w^T F x_v = 0), and each tessellation vertex's position in w
   // where it is the image of the same scene point (nullopt where w does not see it, where the
   // pair geometry calls the correspondence an outlier - a T-junction's peer is not the same point -

@@ -87,6 +87,10 @@ struct CornerDepth {
 CornerDepth DepthOfCorrespondence(const DepthCameras& cameras, const Eigen::Vector2d& x_src,
                                   const Eigen::Vector2d& x_novel);
 
+// Transfers a correspondence (source pixel, other source pixel) to the novel view.
+using TransferFn = std::function<std::optional<NovelVertex>(const Eigen::Vector2d& x_in_src,
+                                                            const Eigen::Vector2d& x_in_other)>;
+
 struct SourceRequest {
   int view = -1;
   const ViewTessellation* tess = nullptr;
@@ -108,6 +112,13 @@ struct SourceRequest {
   // Planar groups of the tessellation (planar_groups.h): each usable group's triangles are filled
   // by one homography fitted to all its vertices. Null: every triangle its own map.
   const PlanarGroups* groups = nullptr;
+  // Transfers points of one plane to the novel view, given the homography that plane induces
+  // into the groups' partner view (groups->partner_view): with it, a group aligned on its pixels
+  // (group_alignment.h) is filled by its aligned plane (virtual correspondences at its vertices),
+  // not by the fit to its corners' novel positions. Empty: the corners' fit.
+  std::function<std::vector<std::optional<Eigen::Vector2d>>(
+      const Eigen::Matrix3d& partner_from_src, const std::vector<Eigen::Vector2d>& x_src)>
+      group_plane;
   // Homography mode (a planar scene, a pure rotation: "model only what the scene needs"): one
   // homography maps the whole source view, so every vertex goes where it puts it and every
   // triangle is filled by its inverse, exactly; no epipoles, order, culling or T-junctions.
@@ -117,10 +128,6 @@ struct SourceRequest {
 // Novel positions per tessellation vertex from positions by id (missing ids stay invalid).
 std::vector<NovelVertex> NovelVerticesById(const ViewTessellation& tess,
                                            const std::unordered_map<PointId, NovelVertex>& by_id);
-
-// Transfers a correspondence (source pixel, other source pixel) to the novel view.
-using TransferFn = std::function<std::optional<NovelVertex>(const Eigen::Vector2d& x_in_src,
-                                                            const Eigen::Vector2d& x_in_other)>;
 
 // Corner overrides for the T-junctions of one source view: the support side gets
 // transfer(T, recovered correspondent) (the top edge's point when not recovered), the top side the

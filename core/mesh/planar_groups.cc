@@ -75,6 +75,8 @@ PlanarGroups FindPlanarGroups(const ViewTessellation& tess,
     if (seen > best_seen) best_seen = seen, best_p = p;
   }
   const ConsistencyPartner& part = partners[best_p];
+  out.partner = int(best_p);
+  out.partner_view = part.view;
   const double tol = std::max(options.min_px, options.sigmas * part.sigma_px);
   const Eigen::Vector3d e_in_v = NovelCentreInSrc(part.F_w_from_v);
   const Eigen::Vector3d e_in_w = SrcCentreInNovel(part.F_w_from_v);

@@ -22,6 +22,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <vector>
 
 #include "core/mesh/photo_consistency.h"
@@ -39,6 +40,13 @@ struct PlanarGroups {
   std::vector<int> group_of_triangle;      // -1: in no group.
   std::vector<std::vector<int>> vertices;  // Per group, its tessellation vertices (sorted).
   int grouped_triangles = 0;
+  // The partner view whose correspondences grew the groups (an index into the partners given to
+  // FindPlanarGroups; -1: none), and per group its homography into that partner refined on the
+  // group's pixels (group_alignment.h; nullopt: not aligned, the corners' fit stands).
+  int partner = -1;
+  int partner_view = -1;  // Its scene index (ConsistencyPartner::view).
+  std::vector<std::optional<Eigen::Matrix3d>> w_from_v;
+  int aligned = 0;  // Groups with an accepted alignment.
 };
 
 // `consistency`: the triangles' planes (only triangles drawn with their own plane are grouped).

@@ -132,6 +132,7 @@ std::size_t SourceMesh::Bytes() const {
                       graph.pairs.size() * sizeof(mesh::AdjacentPair);
   for (const auto& [w, tj] : tjunctions)
     bytes += tj.size() * sizeof(mesh::TJunction);
+  bytes += virtual_matches.size() * sizeof(VirtualMatch);
   return bytes;
 }
 
@@ -169,44 +170,70 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
       if (region.is_array())
         for (const auto& id : region)
           if (id.is_number_integer()) keep.insert(id.get<PointId>());
-  SceneView filtered;
-  filtered.image = full.image;
-  filtered.width = full.width;
-  filtered.height = full.height;
-  filtered.extra = full.extra;
-  for (const ViewPoint& p : full.points)
-    if (keep.count(p.id)) filtered.points.push_back(p);
-  for (const ViewEdge& e : full.edges)
-    if (keep.count(e.a) && keep.count(e.b)) filtered.edges.push_back(e);
-  m->tess = mesh::TessellateView(filtered, view, options_.tessellation);
-  m->graph = mesh::BuildOrderGraph(m->tess);
-  for (int w : views) {
-    if (w == view) continue;
-    const auto F_w_from_v = geometry.Fundamental(view, w);
-    if (!F_w_from_v) continue;
-    m->tjunctions[w] =
-        mesh::DetectTJunctions(m->tess, scene.views[size_t(w)], *F_w_from_v, options_.tjunction);
-  }
-  if (options_.photo_consistency && !full.pixels.empty()) {
-    // Grey images once per scene, shared by every mesh of the cache.
-    if (grey_.empty()) {
-      grey_.resize(scene.views.size());
-      for (size_t v = 0; v < scene.views.size(); ++v) {
-        const cv::Mat& px = scene.views[v].pixels;
-        if (px.empty() || px.channels() == 1) {
-          grey_[v] = px;
-        } else {
-          cv::cvtColor(px, grey_[v], px.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
-        }
+  // Grey images once per scene, shared by every mesh of the cache.
+  const bool photo = options_.photo_consistency && !full.pixels.empty();
+  if (photo && grey_.empty()) {
+    grey_.resize(scene.views.size());
+    for (size_t v = 0; v < scene.views.size(); ++v) {
+      const cv::Mat& px = scene.views[v].pixels;
+      if (px.empty() || px.channels() == 1) {
+        grey_[v] = px;
+      } else {
+        cv::cvtColor(px, grey_[v], px.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
       }
     }
-    const auto grey = [&](int v) { return grey_[size_t(v)]; };
-    std::vector<mesh::ConsistencyPartner> partners;
+  }
+  const auto grey = [&](int v) { return grey_[size_t(v)]; };
+  // The mesh of the points in `keep`; `decals` (points only this view shows, mesh/decal_points.h)
+  // get their virtual position in the groups' partner.
+  std::vector<mesh::ConsistencyPartner> partners;
+  const auto align = [&]() {
+    if (!options_.align_groups || m->groups.partner < 0 || m->groups.vertices.empty()) return;
+    // Smoothed images of this view and of the groups' partner only (not cached: three float
+    // images per view would be most of a large scene's memory).
+    const double blur = options_.alignment.blur_sigma_px;
+    std::vector<mesh::AlignmentImage> partner_images(partners.size());
+    partner_images[size_t(m->groups.partner)] =
+        mesh::MakeAlignmentImage(partners[size_t(m->groups.partner)].grey, blur);
+    mesh::AlignPlanarGroups(m->tess, mesh::MakeAlignmentImage(grey(view), blur), partners,
+                            partner_images, &m->groups, options_.alignment);
+  };
+  const auto build = [&](const std::unordered_set<PointId>& keep,
+                         const std::vector<mesh::DecalPoint>& decals, int decal_view) {
+    SceneView filtered;
+    filtered.image = full.image;
+    filtered.width = full.width;
+    filtered.height = full.height;
+    filtered.extra = full.extra;
+    for (const ViewPoint& p : full.points)
+      if (keep.count(p.id)) filtered.points.push_back(p);
+    for (const ViewEdge& e : full.edges)
+      if (keep.count(e.a) && keep.count(e.b)) filtered.edges.push_back(e);
+    m->tess = mesh::TessellateView(filtered, view, options_.tessellation);
+    m->graph = mesh::BuildOrderGraph(m->tess);
+    m->tjunctions.clear();
+    for (int w : views) {
+      if (w == view) continue;
+      const auto F_w_from_v = geometry.Fundamental(view, w);
+      if (!F_w_from_v) continue;
+      m->tjunctions[w] =
+          mesh::DetectTJunctions(m->tess, scene.views[size_t(w)], *F_w_from_v, options_.tjunction);
+    }
+    m->virtual_matches.clear();
+    for (const mesh::DecalPoint& d : decals)
+      if (const auto it = m->tess.vertex_of_point.find(d.id); it != m->tess.vertex_of_point.end())
+        m->virtual_matches.push_back({it->second, decal_view, d.x_in_partner});
+    if (!photo) {
+      m->consistency.weight.assign(m->tess.triangles.size(), 1.0f);
+      return;
+    }
+    partners.clear();
     for (int w : views) {
       if (w == view || scene.views[size_t(w)].pixels.empty()) continue;
       const auto F_w_from_v = geometry.Fundamental(view, w);
       if (!F_w_from_v) continue;
       mesh::ConsistencyPartner p;
+      p.view = w;
       p.grey = grey(w);
       if (const PairGeometry* g = geometry.FindPair(view, w)) p.sigma_px = g->sigma_px;
       p.F_w_from_v = *F_w_from_v;
@@ -222,15 +249,36 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
         if (const auto k = geometry.views[size_t(w)].Find(tv.id))
           p.x_in_w[i] = Eigen::Vector2d(sw.points[size_t(*k)].x, sw.points[size_t(*k)].y);
       }
+      if (w == decal_view)
+        for (const SourceMesh::VirtualMatch& vm : m->virtual_matches)
+          p.x_in_w[size_t(vm.vertex)] = vm.x_in_other;
       partners.push_back(std::move(p));
     }
     m->consistency =
         mesh::ScoreTriangleConsistency(m->tess, grey(view), partners, options_.consistency);
-    if (options_.planar_groups)
-      m->groups = mesh::FindPlanarGroups(m->tess, partners, m->consistency, options_.groups);
-  } else {
-    m->consistency.weight.assign(m->tess.triangles.size(), 1.0f);
+    m->groups = {};
+    if (!options_.planar_groups) return;
+    m->groups = mesh::FindPlanarGroups(m->tess, partners, m->consistency, options_.groups);
+  };
+  build(keep, {}, -1);
+  // Points only this view shows that lie on one of its planar groups: rebuilt with them.
+  if (options_.decal_points && m->groups.partner >= 0 && !options_.keep_all_points) {
+    std::vector<PointId> one_view;
+    for (const ViewPoint& p : full.points)
+      if (!keep.count(p.id)) one_view.push_back(p.id);
+    const mesh::ConsistencyPartner& part = partners[size_t(m->groups.partner)];
+    const std::vector<mesh::DecalPoint> decals =
+        mesh::FindDecalPoints(full, m->tess, m->groups, part, one_view);
+    if (!decals.empty()) {
+      std::unordered_set<PointId> more = keep;
+      for (const mesh::DecalPoint& d : decals)
+        more.insert(d.id);
+      build(more, decals, part.view);
+    }
   }
+  // Aligned once, on the final mesh (the decals are placed by the groups' corners' fits: aligning
+  // both meshes tripled the load time of the 5-view house).
+  if (photo && options_.planar_groups) align();
   m->build_ms = MsBetween(t0, SteadyClock::now());
   cache_[key] = m;
   return m;
@@ -432,8 +480,23 @@ NovelViewPlan PlanNovelView(const Scene& loaded, const ScenePrecomputation& pre,
     req.graph = &m.graph;
     req.consistency = &m.consistency;
     req.groups = &m.groups;
+    if (options.align_groups && m.groups.aligned > 0) {
+      const int w = m.groups.partner_view;
+      req.group_plane = [&r, &geometry, v, w](const Eigen::Matrix3d& w_from_v,
+                                              const std::vector<Eigen::Vector2d>& x) {
+        return TransferOnPlane(r, geometry, v, w, w_from_v, x);
+      };
+    }
     req.F_novel_from_src = link.F_novel_from_src;
     req.novel = mesh::NovelVerticesById(*req.tess, by_id);
+    // Points only this view shows, on a plane of its mesh: their virtual correspondences.
+    for (const SourceMesh::VirtualMatch& vm : m.virtual_matches) {
+      if (req.novel[size_t(vm.vertex)].valid || r.Source(vm.other_view) == nullptr) continue;
+      const auto p =
+          TransferCorrespondence(r, geometry, v, req.tess->vertices[size_t(vm.vertex)].x_in_src,
+                                 vm.other_view, vm.x_in_other);
+      if (p && p->valid) req.novel[size_t(vm.vertex)] = mesh::NovelVertex{p->x, true, p->sigma};
+    }
     if (link.H_novel_from_src) {
       // Planar scene or pure rotation: the seeds' homography maps the whole view.
       req.H_novel_from_src = link.H_novel_from_src;

@@ -20,6 +20,8 @@
 #include <vector>
 
 #include "core/matching/guided_matching.h"
+#include "core/mesh/decal_points.h"
+#include "core/mesh/group_alignment.h"
 #include "core/mesh/photo_consistency.h"
 #include "core/mesh/plan_builder.h"
 #include "core/mesh/planar_groups.h"
@@ -49,6 +51,13 @@ struct PrecomputeOptions {
   bool photo_consistency = true;  // Off: every triangle weighs 1 (comparisons).
   bool planar_groups = true;      // Off: every triangle filled by its own eq. (2) map.
   mesh::PlanarGroupOptions groups;
+  // Refine each planar group's homography into its partner view on the group's pixels
+  // (mesh/group_alignment.h). Off: the corners' fit (comparisons).
+  bool align_groups = true;
+  mesh::GroupAlignmentOptions alignment;
+  // Points only one source shows that lie on one of its planar groups (a window corner on a wall
+  // behind an occluder) join its mesh with a virtual correspondence (mesh/decal_points.h).
+  bool decal_points = true;
   // Triangulate every point of a view, not only those another used view shares (the others are
   // placed by a neighbouring plane; photo_consistency.h). Off: measured worse (more holes and
   // points placed on wrong planes) on the synthetic occlusion scenes.
@@ -96,6 +105,14 @@ struct SourceMesh {
   // all 1 when the scene's images are not decoded.
   mesh::TriangleConsistency consistency;
   mesh::PlanarGroups groups;  // Triangles of one plane (mesh/planar_groups.h).
+  // Points only this view shows that lie on one of its planar groups (mesh/decal_points.h): their
+  // virtual position in the groups' partner, transferred with the point at request time.
+  struct VirtualMatch {
+    int vertex = -1;
+    int other_view = -1;
+    Eigen::Vector2d x_in_other = Eigen::Vector2d::Zero();
+  };
+  std::vector<VirtualMatch> virtual_matches;
   double build_ms = 0.0;
   std::size_t Bytes() const;
 };
@@ -176,6 +193,9 @@ struct NovelViewOptions {
   bool tjunctions = true;  // Recover T-junctions (section 5.3); off for comparisons.
   // Fuse each seed's given position with the transfer's estimate of it (inverse variance).
   bool fuse_seeds = true;
+  // Fill aligned planar groups by their aligned planes (PrecomputeOptions::align_groups builds
+  // them). Off: the corners' fit (comparisons).
+  bool align_groups = true;
   // Scale each source's triangle qualities by its parallax against the novel view (nearest 1).
   bool source_prior = true;
   // Plan on the scene densified among the used views (ScenePrecomputation::subsets), when the

@@ -421,4 +421,33 @@ std::optional<TransferredPoint> TransferCorrespondence(const TransferResult& res
   return tp;
 }
 
+std::vector<std::optional<Eigen::Vector2d>> TransferOnPlane(
+    const TransferResult& result, const SceneGeometry& geometry, int src, int other,
+    const Eigen::Matrix3d& other_from_src, const std::vector<Eigen::Vector2d>& x_src) {
+  std::vector<std::optional<Eigen::Vector2d>> out(x_src.size());
+  const PairGeometry* pg = geometry.FindPair(src, other);
+  if (!pg) return out;
+  const PairLink* link = nullptr;
+  for (const PairLink& l : result.pairs)
+    if (l.view_a == pg->view_a && l.view_b == pg->view_b) link = &l;
+  if (!link || link->model != "reconstruction") return out;
+  const bool src_is_a = src == pg->view_a;
+  const Matrix34d cams_n[2] = {geometry.views[pg->view_a].T * pg->P_a,
+                               geometry.views[pg->view_b].T * pg->P_b};
+  for (size_t i = 0; i < x_src.size(); ++i) {
+    const Eigen::Vector3d y = other_from_src * Homogeneous(x_src[i]);
+    if (!(std::abs(y.z()) > 0)) continue;
+    const Eigen::Vector2d x_other = y.hnormalized();
+    const Eigen::Vector2d& x_a = src_is_a ? x_src[i] : x_other;
+    const Eigen::Vector2d& x_b = src_is_a ? x_other : x_src[i];
+    const Eigen::Vector2d xn[2] = {(geometry.views[pg->view_a].T * Homogeneous(x_a)).head<2>(),
+                                   (geometry.views[pg->view_b].T * Homogeneous(x_b)).head<2>()};
+    const Eigen::Vector4d X = TriangulateLinear(cams_n, xn);
+    const Eigen::Vector3d p = link->P_novel * X;
+    if (!(std::abs(p.z()) > 0) || !p.allFinite()) continue;
+    out[i] = p.hnormalized();
+  }
+  return out;
+}
+
 }  // namespace sv

@@ -1,6 +1,7 @@
 sv_add_test(mesh_test
   SOURCES tessellation_test.cc order_test.cc oriented_epipole_test.cc plan_quality_test.cc
-  DEPS sv_mesh)
+          group_alignment_test.cc decal_points_test.cc
+  DEPS sv_mesh opencv_imgproc)
 add_library(sv_mesh_testing STATIC mesh_fixture.cc)
 target_link_libraries(sv_mesh_testing PUBLIC sv_mesh sv_synth opencv_imgproc opencv_imgcodecs PRIVATE sv_warnings)
 sv_add_test(mesh_scene_test SOURCES visibility_scene_test.cc photo_consistency_test.cc

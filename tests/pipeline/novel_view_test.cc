@@ -231,7 +231,8 @@ TEST(Pipeline, PlanCountsAndScaling) {
   ASSERT_EQ(plan.timing_ms.size(), 2u);
 
   // Half the size: every destination vertex moves to its scaled position, and each triangle's
-  // homography still maps it to the same source pixel.
+  // homography still maps it to the same source pixel as at full size (a planar group's fill
+  // passes near its corners, not through them: planar_groups.h).
   NovelViewOptions half;
   half.width = plan.plan.width / 2;
   half.height = plan.plan.height / 2;
@@ -243,7 +244,8 @@ TEST(Pipeline, PlanCountsAndScaling) {
   for (int i = 0; i < 3; ++i) {
     EXPECT_NEAR(b.dst[i].x(), (a.dst[i].x() + 0.5) * s - 0.5, 1e-9);
     const Eigen::Vector2d src = (b.src_from_dst * b.dst[i].homogeneous()).hnormalized();
-    EXPECT_NEAR((src - a.src[i]).norm(), 0.0, 1e-6);
+    const Eigen::Vector2d full = (a.src_from_dst * a.dst[i].homogeneous()).hnormalized();
+    EXPECT_NEAR((src - full).norm(), 0.0, 1e-6);
   }
 
   const nlohmann::json report = NovelViewReport(plan, {{"transfer", 1.0}, {"plan", 2.0}});

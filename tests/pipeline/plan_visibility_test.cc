@@ -48,6 +48,7 @@ struct Case {
   mesh::testing::NovelCameraFn novel;
   double noise_px = 0.0;
   bool select_planes = true;
+  bool decal_points = true;
   bool reverse_order = false;  // Control: each source's painter's order reversed.
   int only_source = -1;        // >= 0: only that plan source is drawn (and scored).
 };
@@ -86,6 +87,7 @@ FacetScore RunCase(const Case& c) {
   }
   PrecomputeOptions precompute;
   precompute.consistency.select_planes = c.select_planes;
+  precompute.decal_points = c.decal_points;
   const ScenePrecomputation pre = PrecomputeScene(scene, precompute);
   const synth::GroundTruthView& novel = synth.novel[0];
   nlohmann::json seeds = nlohmann::json::array();
@@ -246,12 +248,15 @@ TEST_P(PlanVisibility, PaintedLabelIsTheVisibleFacet) {
 
 // Control: without plane selection the triangles that join ground corners to building corners
 // keep their virtual planes and are culled or land elsewhere (measured: 93.5% of every seen
-// pixel right in `between`, holes along the ground's border).
+// pixel right in `between`, holes along the ground's border). Points only one source shows,
+// placed on a plane by their edges (mesh/decal_points.h), repair some of those triangles too
+// (96.2% right with them), so the control leaves both out.
 TEST(PlanVisibilityControl, WithoutPlaneSelectionSeenPixelsFail) {
   if (!render::testing::GlAvailable()) GTEST_SKIP() << "no GL context";
   Case c{"between_no_plane_selection", synth::Preset::kHouseOccluded, mesh::testing::BetweenCamera,
          0.0};
   c.select_planes = false;
+  c.decal_points = false;
   const FacetScore s = RunCase(c);
   EXPECT_LT(s.SeenFraction(), 0.95);
 }
