@@ -62,7 +62,8 @@ std::vector<DecalPoint> FindDecalPoints(const SceneView& view, const ViewTessell
     // Two of its transferable edge neighbours in one group at least. (Adding the votes of the
     // one-view points it has an edge to - a door's two hidden corners, each joined to one visible
     // corner of the wall - placed a garage's hidden back corners on its side wall: t1 26.39 ->
-    // 26.28 dB, t2 unchanged; not taken.)
+    // 26.28 dB, t2 unchanged; counting them only for a point inside the convex hull of the
+    // group's vertices: t1 26.40, t2 unchanged, the 5-view scene +0.02 dB; not taken.)
     const std::unordered_map<int, int>& total = votes[id];
     int group = -1, best = 1;
     for (const auto& [g, n] : total)

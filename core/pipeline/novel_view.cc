@@ -184,7 +184,7 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
     }
   }
   const auto grey = [&](int v) { return grey_[size_t(v)]; };
-  // The mesh of the points in `keep`; `decals` (points only this view shows, mesh/decal_points.h)
+  // The mesh of `points`; `decals` (points only this view shows, mesh/decal_points.h)
   // get their virtual position in the groups' partner.
   std::vector<mesh::ConsistencyPartner> partners;
   const auto align = [&]() {
@@ -198,7 +198,7 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
     mesh::AlignPlanarGroups(m->tess, mesh::MakeAlignmentImage(grey(view), blur), partners,
                             partner_images, &m->groups, options_.alignment);
   };
-  const auto build = [&](const std::unordered_set<PointId>& keep,
+  const auto build = [&](const std::unordered_set<PointId>& points,
                          const std::vector<mesh::DecalPoint>& decals, int decal_view) {
     SceneView filtered;
     filtered.image = full.image;
@@ -206,9 +206,9 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
     filtered.height = full.height;
     filtered.extra = full.extra;
     for (const ViewPoint& p : full.points)
-      if (keep.count(p.id)) filtered.points.push_back(p);
+      if (points.count(p.id)) filtered.points.push_back(p);
     for (const ViewEdge& e : full.edges)
-      if (keep.count(e.a) && keep.count(e.b)) filtered.edges.push_back(e);
+      if (points.count(e.a) && points.count(e.b)) filtered.edges.push_back(e);
     m->tess = mesh::TessellateView(filtered, view, options_.tessellation);
     m->graph = mesh::BuildOrderGraph(m->tess);
     m->tjunctions.clear();
