@@ -124,7 +124,7 @@ void RunEval(const EvalArgs& a) {
           "view %d from %s: PSNR %.2f dB, SSIM %.3f, coverage %.1f%%, gross %.2f%% (%d seeds of "
           "%d shared points, %d triangles drawn, %.1f ms)\n",
           v.view, srcs.c_str(), v.score.psnr_db, v.score.ssim, 100 * v.score.coverage,
-          100 * v.score.gross, v.seeds, v.shared_points, v.triangles.drawn, v.request_ms);
+          100 * v.score.gross, v.NumSeeds(), v.shared_points, v.triangles.drawn, v.request_ms);
     }
     std::fflush(stdout);
     if (isatty(fileno(stderr))) std::fprintf(stderr, "eval: %d/%d views\r", index + 1, count);

@@ -140,16 +140,14 @@ LeaveOneOutReport EvaluateLeaveOneOut(const Scene& scene, const ScenePrecomputat
                 std::to_string(options.step);
     } else {
       try {
-        const nlohmann::json seeds =
+        e.seeds_document =
             LeaveOneOutSeeds(scene, k, e.sources, options.seed_fraction, options.min_seeds,
                              options.seed + std::uint64_t(k), &e.shared_points);
-        e.seeds = int(seeds["seeds"].size());
-        e.seeds_document = seeds;
         NovelViewOptions nv = options.novel;
         nv.transfer.sources = e.sources;
         nv.width = nv.height = 0;
         const NovelViewPlan plan =
-            PlanNovelView(scene, pre, seeds, nv, "view " + std::to_string(k) + " seeds");
+            PlanNovelView(scene, pre, e.seeds_document, nv, "view " + std::to_string(k) + " seeds");
         NovelViewOutputOptions out = options.output;
         out.encode_image = false;
         out.overlay = {};
@@ -187,7 +185,7 @@ nlohmann::json ReportToJson(const LeaveOneOutReport& r) {
       j["error"] = v.error;
     } else {
       j.update({{"shared_points", v.shared_points},
-                {"seeds", v.seeds},
+                {"seeds", v.NumSeeds()},
                 {"psnr_db", v.score.psnr_db},
                 {"ssim", v.score.ssim},
                 {"coverage", v.score.coverage},

@@ -47,9 +47,11 @@ struct LeaveOneOutOptions {
 struct ViewEvaluation {
   int view = -1;
   std::vector<int> sources;
-  int shared_points = 0;  // Points of the view that its sources can transfer.
-  int seeds = 0;
+  int shared_points = 0;          // Points of the view that its sources can transfer.
   nlohmann::json seeds_document;  // The seeds it was rendered from (`sparseview render --seeds`).
+  int NumSeeds() const {
+    return seeds_document.contains("seeds") ? int(seeds_document["seeds"].size()) : 0;
+  }
   ImageScore score;
   TriangleCounts triangles;
   double request_ms = 0.0;  // transfer + plan + draw + readback.

@@ -24,11 +24,7 @@ std::vector<DecalPoint> FindDecalPoints(const SceneView& view, const ViewTessell
         H[g] = groups.w_from_v[g];
       } else {
         std::vector<Eigen::Vector2d> a, b;
-        for (int v : groups.vertices[g])
-          if (partner.x_in_w[size_t(v)]) {
-            a.push_back(tess.vertices[size_t(v)].x_in_src);
-            b.push_back(*partner.x_in_w[size_t(v)]);
-          }
+        GroupCorners(tess, groups.vertices[g], partner, &a, &b);
         if (const auto fit = FitHomography(a, b)) H[g] = fit->dst_from_src;
       }
     }

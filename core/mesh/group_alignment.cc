@@ -23,6 +23,33 @@ inline bool Sample(const cv::Mat& m, double x, double y, float* out) {
   return true;
 }
 
+// Up to eight of a group's vertices spread over it: all of them up to eight, else the extremes
+// along four directions (where the plan transfers the group's plane).
+std::vector<Eigen::Vector2d> PlanePoints(const ViewTessellation& tess,
+                                         const std::vector<int>& verts) {
+  std::vector<int> picks = verts;
+  if (verts.size() > 8) {
+    picks.clear();
+    for (const Eigen::Vector2d& d : {Eigen::Vector2d(1, 0), Eigen::Vector2d(0, 1),
+                                     Eigen::Vector2d(1, 1), Eigen::Vector2d(1, -1)}) {
+      int lo = verts[0], hi = verts[0];
+      for (int v : verts) {
+        const double p = d.dot(tess.vertices[size_t(v)].x_in_src);
+        if (p < d.dot(tess.vertices[size_t(lo)].x_in_src)) lo = v;
+        if (p > d.dot(tess.vertices[size_t(hi)].x_in_src)) hi = v;
+      }
+      picks.push_back(lo);
+      picks.push_back(hi);
+    }
+    std::sort(picks.begin(), picks.end());
+    picks.erase(std::unique(picks.begin(), picks.end()), picks.end());
+  }
+  std::vector<Eigen::Vector2d> x;
+  for (int v : picks)
+    x.push_back(tess.vertices[size_t(v)].x_in_src);
+  return x;
+}
+
 double Median(std::vector<double>* v) {
   if (v->empty()) return 0.0;
   const auto mid = v->begin() + long(v->size() / 2);
@@ -208,6 +235,7 @@ int AlignPlanarGroups(const ViewTessellation& tess, const AlignmentImage& v,
                       const std::vector<AlignmentImage>& partner_images, PlanarGroups* groups,
                       const GroupAlignmentOptions& options) {
   groups->w_from_v.assign(groups->vertices.size(), std::nullopt);
+  groups->plane_points.assign(groups->vertices.size(), {});
   groups->aligned = 0;
   if (groups->partner < 0 || size_t(groups->partner) >= partners.size() ||
       partner_images.size() != partners.size() || v.grey.empty())
@@ -225,13 +253,7 @@ int AlignPlanarGroups(const ViewTessellation& tess, const AlignmentImage& v,
   std::vector<Eigen::Vector2d> cv_, cw_;
   std::vector<Eigen::Vector2i> samples;
   for (size_t g = 0; g < groups->vertices.size(); ++g) {
-    cv_.clear();
-    cw_.clear();
-    for (int k : groups->vertices[g])
-      if (part.x_in_w[size_t(k)]) {
-        cv_.push_back(tess.vertices[size_t(k)].x_in_src);
-        cw_.push_back(*part.x_in_w[size_t(k)]);
-      }
+    GroupCorners(tess, groups->vertices[g], part, &cv_, &cw_);
     const auto start = FitHomography(cv_, cw_);
     if (!start) continue;
     // The group's pixels: its triangles rasterized in its bounding box, shrunk by the inset.
@@ -273,6 +295,7 @@ int AlignPlanarGroups(const ViewTessellation& tess, const AlignmentImage& v,
         AlignPlaneHomography(v, w, samples, start->dst_from_src, cv_, cw_, part.sigma_px, options);
     if (!aligned) continue;
     groups->w_from_v[g] = aligned->w_from_v;
+    groups->plane_points[g] = PlanePoints(tess, groups->vertices[g]);
     ++groups->aligned;
   }
   return groups->aligned;

@@ -50,39 +50,20 @@ int WalkTop(const ViewTessellation& tess, const std::vector<NovelVertex>& novel,
 }
 
 // The fill of a group aligned on its pixels (group_alignment.h): virtual correspondences on its
-// aligned plane (source pixel x, partner pixel H x) at its vertices (all of them up to eight,
-// else the extremes along four directions), transferred to the novel view (request.group_plane);
-// the homography through them is that plane's. A sanity check, not a fit: kept when it puts every
-// vertex with a novel position (src[i] -> dst[i]) within max(3 px, 8 sigma) of that position (the
-// vertices' own noise is the difference), else the corners' fit (on Merton College a 1.5 px /
-// 4 sigma bound refused good planes: -0.04 dB).
+// aligned plane (source pixel x, partner pixel H x) at its plane points (PlanarGroups), transferred
+// to the novel view (request.group_plane); the homography through them is that plane's. A sanity
+// check, not a fit: kept when it puts every vertex with a novel position (src[i] -> dst[i]) within
+// max(3 px, 8 sigma) of that position (the vertices' own noise is the difference), else the
+// corners' fit (on Merton College a 1.5 px / 4 sigma bound refused good planes: -0.04 dB).
 std::optional<Eigen::Matrix3d> AlignedGroupSrcFromDst(const SourceRequest& request, size_t g,
                                                       const std::vector<Eigen::Vector2d>& src,
                                                       const std::vector<Eigen::Vector2d>& dst,
                                                       double sigma) {
   const PlanarGroups& groups = *request.groups;
-  if (!request.group_plane || g >= groups.w_from_v.size() || !groups.w_from_v[g])
+  if (!request.group_plane || g >= groups.w_from_v.size() || !groups.w_from_v[g] ||
+      g >= groups.plane_points.size())
     return std::nullopt;
-  const std::vector<int>& verts = groups.vertices[g];
-  std::vector<int> picks = verts.size() <= 8 ? verts : std::vector<int>{};
-  if (verts.size() > 8) {
-    for (const Eigen::Vector2d& d : {Eigen::Vector2d(1, 0), Eigen::Vector2d(0, 1),
-                                     Eigen::Vector2d(1, 1), Eigen::Vector2d(1, -1)}) {
-      int lo = verts[0], hi = verts[0];
-      for (int v : verts) {
-        const double p = d.dot(request.tess->vertices[size_t(v)].x_in_src);
-        if (p < d.dot(request.tess->vertices[size_t(lo)].x_in_src)) lo = v;
-        if (p > d.dot(request.tess->vertices[size_t(hi)].x_in_src)) hi = v;
-      }
-      picks.push_back(lo);
-      picks.push_back(hi);
-    }
-    std::sort(picks.begin(), picks.end());
-    picks.erase(std::unique(picks.begin(), picks.end()), picks.end());
-  }
-  std::vector<Eigen::Vector2d> x;
-  for (int v : picks)
-    x.push_back(request.tess->vertices[size_t(v)].x_in_src);
+  const std::vector<Eigen::Vector2d>& x = groups.plane_points[g];
   const std::vector<std::optional<Eigen::Vector2d>> n = request.group_plane(*groups.w_from_v[g], x);
   std::vector<Eigen::Vector2d> a, b;
   for (size_t i = 0; i < x.size() && i < n.size(); ++i)

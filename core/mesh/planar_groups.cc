@@ -58,6 +58,18 @@ std::optional<FittedHomography> FitHomography(const std::vector<Eigen::Vector2d>
   return out;
 }
 
+void GroupCorners(const ViewTessellation& tess, const std::vector<int>& vertices,
+                  const ConsistencyPartner& partner, std::vector<Eigen::Vector2d>* xv,
+                  std::vector<Eigen::Vector2d>* xw) {
+  xv->clear();
+  xw->clear();
+  for (int v : vertices)
+    if (const auto& x = partner.x_in_w[size_t(v)]) {
+      xv->push_back(tess.vertices[size_t(v)].x_in_src);
+      xw->push_back(*x);
+    }
+}
+
 PlanarGroups FindPlanarGroups(const ViewTessellation& tess,
                               const std::vector<ConsistencyPartner>& partners,
                               const TriangleConsistency& consistency,
@@ -145,10 +157,7 @@ PlanarGroups FindPlanarGroups(const ViewTessellation& tess,
           fitted_size = verts.size();
           // Refit on every vertex: the plane of the whole group, not of the seed alone.
           std::vector<Eigen::Vector2d> a, b;
-          for (int v : verts) {
-            a.push_back(tess.vertices[size_t(v)].x_in_src);
-            b.push_back(*part.x_in_w[size_t(v)]);
-          }
+          GroupCorners(tess, verts, part, &a, &b);
           if (const auto fit = FitHomography(a, b); fit && fit->max_residual_px <= tol)
             w_from_v = fit->dst_from_src;
         }

@@ -46,6 +46,9 @@ struct PlanarGroups {
   int partner = -1;
   int partner_view = -1;  // Its scene index (ConsistencyPartner::view).
   std::vector<std::optional<Eigen::Matrix3d>> w_from_v;
+  // Per aligned group, where the plan transfers its plane (plan_builder.h, group_plane): its
+  // vertices' source positions, all of them up to eight, else the extremes along four directions.
+  std::vector<std::vector<Eigen::Vector2d>> plane_points;
   int aligned = 0;  // Groups with an accepted alignment.
 };
 
@@ -63,5 +66,11 @@ struct FittedHomography {
 };
 std::optional<FittedHomography> FitHomography(const std::vector<Eigen::Vector2d>& src,
                                               const std::vector<Eigen::Vector2d>& dst);
+
+// The corners of a group (`vertices`, tessellation indices) that `partner` sees: their positions
+// in the source view (xv) and in the partner (xw), index-aligned.
+void GroupCorners(const ViewTessellation& tess, const std::vector<int>& vertices,
+                  const ConsistencyPartner& partner, std::vector<Eigen::Vector2d>* xv,
+                  std::vector<Eigen::Vector2d>* xw);
 
 }  // namespace sv::mesh

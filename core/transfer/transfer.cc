@@ -76,6 +76,24 @@ std::string MinSeedsWhy(TransferMethod m) {
          "projection basis";
 }
 
+// The index in result.pairs of the link for pair `pg`; -1 when the request does not use it.
+int LinkIndex(const TransferResult& result, const PairGeometry& pg) {
+  for (size_t i = 0; i < result.pairs.size(); ++i)
+    if (result.pairs[i].view_a == pg.view_a && result.pairs[i].view_b == pg.view_b) return int(i);
+  return -1;
+}
+
+// Linear triangulation of (x_a, x_b) with the pair's cameras, in each view's normalized
+// coordinates (conditioning); the point is in the pair's frame.
+Eigen::Vector4d TriangulateInPair(const SceneGeometry& geometry, const PairGeometry& pg,
+                                  const Eigen::Vector2d& x_a, const Eigen::Vector2d& x_b) {
+  const Matrix34d cams_n[2] = {geometry.views[pg.view_a].T * pg.P_a,
+                               geometry.views[pg.view_b].T * pg.P_b};
+  const Eigen::Vector2d xn[2] = {(geometry.views[pg.view_a].T * Homogeneous(x_a)).head<2>(),
+                                 (geometry.views[pg.view_b].T * Homogeneous(x_b)).head<2>()};
+  return TriangulateLinear(cams_n, xn);
+}
+
 }  // namespace
 
 TransferResult Transfer(const Scene& scene, const SceneGeometry& geometry, const SeedsDocument& doc,
@@ -348,14 +366,9 @@ std::optional<TransferredPoint> TransferCorrespondence(const TransferResult& res
                                                        const Eigen::Vector2d& x_other) {
   const PairGeometry* pg = geometry.FindPair(src, other);
   if (!pg) return std::nullopt;
-  const PairLink* link = nullptr;
-  int pair_index = -1;
-  for (size_t i = 0; i < result.pairs.size(); ++i)
-    if (result.pairs[i].view_a == pg->view_a && result.pairs[i].view_b == pg->view_b) {
-      link = &result.pairs[i];
-      pair_index = static_cast<int>(i);
-    }
-  if (!link) return std::nullopt;
+  const int pair_index = LinkIndex(result, *pg);
+  if (pair_index < 0) return std::nullopt;
+  const PairLink* link = &result.pairs[size_t(pair_index)];
   const bool src_is_a = src == pg->view_a;
   const Eigen::Vector2d x_a = src_is_a ? x_src : x_other;
   const Eigen::Vector2d x_b = src_is_a ? x_other : x_src;
@@ -367,11 +380,7 @@ std::optional<TransferredPoint> TransferCorrespondence(const TransferResult& res
     BundleProblem prob;
     prob.cameras = {pg->P_a, pg->P_b};
     prob.camera_fixed = {1, 1};
-    const Matrix34d cams_n[2] = {geometry.views[pg->view_a].T * pg->P_a,
-                                 geometry.views[pg->view_b].T * pg->P_b};
-    const Eigen::Vector2d xn[2] = {(geometry.views[pg->view_a].T * Homogeneous(x_a)).head<2>(),
-                                   (geometry.views[pg->view_b].T * Homogeneous(x_b)).head<2>()};
-    prob.points = {TriangulateLinear(cams_n, xn)};
+    prob.points = {TriangulateInPair(geometry, *pg, x_a, x_b)};
     prob.observations = {{0, 0, x_a}, {1, 0, x_b}};
     BundleOptions bo;
     bo.compute_covariance = true;
@@ -426,24 +435,17 @@ std::vector<std::optional<Eigen::Vector2d>> TransferOnPlane(
     const Eigen::Matrix3d& other_from_src, const std::vector<Eigen::Vector2d>& x_src) {
   std::vector<std::optional<Eigen::Vector2d>> out(x_src.size());
   const PairGeometry* pg = geometry.FindPair(src, other);
-  if (!pg) return out;
-  const PairLink* link = nullptr;
-  for (const PairLink& l : result.pairs)
-    if (l.view_a == pg->view_a && l.view_b == pg->view_b) link = &l;
-  if (!link || link->model != "reconstruction") return out;
+  const int pair_index = pg ? LinkIndex(result, *pg) : -1;
+  if (pair_index < 0 || result.pairs[size_t(pair_index)].model != "reconstruction") return out;
+  const PairLink& link = result.pairs[size_t(pair_index)];
   const bool src_is_a = src == pg->view_a;
-  const Matrix34d cams_n[2] = {geometry.views[pg->view_a].T * pg->P_a,
-                               geometry.views[pg->view_b].T * pg->P_b};
   for (size_t i = 0; i < x_src.size(); ++i) {
     const Eigen::Vector3d y = other_from_src * Homogeneous(x_src[i]);
     if (!(std::abs(y.z()) > 0)) continue;
     const Eigen::Vector2d x_other = y.hnormalized();
     const Eigen::Vector2d& x_a = src_is_a ? x_src[i] : x_other;
     const Eigen::Vector2d& x_b = src_is_a ? x_other : x_src[i];
-    const Eigen::Vector2d xn[2] = {(geometry.views[pg->view_a].T * Homogeneous(x_a)).head<2>(),
-                                   (geometry.views[pg->view_b].T * Homogeneous(x_b)).head<2>()};
-    const Eigen::Vector4d X = TriangulateLinear(cams_n, xn);
-    const Eigen::Vector3d p = link->P_novel * X;
+    const Eigen::Vector3d p = link.P_novel * TriangulateInPair(geometry, *pg, x_a, x_b);
     if (!(std::abs(p.z()) > 0) || !p.allFinite()) continue;
     out[i] = p.hnormalized();
   }
