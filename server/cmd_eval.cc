@@ -47,6 +47,7 @@ struct EvalArgs {
   bool no_groups = false;
   bool no_align = false;
   bool no_decals = false;
+  bool no_helpers = false;
   double replan_below = -1, replan_min = -1, place_min = -1;
   float blend_power = 1.0f;
   bool interactive = false;
@@ -98,6 +99,7 @@ void RunEval(const EvalArgs& a) {
   precompute.planar_groups = !a.no_groups;
   precompute.align_groups = !a.no_align;
   precompute.decal_points = !a.no_decals;
+  precompute.helper_views = !a.no_helpers;
   precompute.keep_all_points = a.keep_all_points;
   if (a.replan_below >= 0) precompute.consistency.replan_below = a.replan_below;
   if (a.replan_min >= 0) precompute.consistency.replan_min = a.replan_min;
@@ -215,6 +217,9 @@ void AddEvalCommand(CLI::App& app) {
   cmd->add_flag("--no-decals", args->no_decals,
                 "leave out the points only one source shows even where two of their edges end on "
                 "one planar group (comparisons)");
+  cmd->add_flag("--no-helpers", args->no_helpers,
+                "leave out the points only one source shows even where a view that is neither a "
+                "source nor the rendered one shows them too (comparisons)");
   cmd->add_option("--replan-below", args->replan_below,
                   "plane selection: own consistency below which other planes are tried "
                   "(comparisons)");

@@ -146,6 +146,7 @@ LeaveOneOutReport EvaluateLeaveOneOut(const Scene& scene, const ScenePrecomputat
         NovelViewOptions nv = options.novel;
         nv.transfer.sources = e.sources;
         nv.width = nv.height = 0;
+        nv.withheld_views = {k};  // Its own points place nothing.
         const NovelViewPlan plan =
             PlanNovelView(scene, pre, e.seeds_document, nv, "view " + std::to_string(k) + " seeds");
         NovelViewOutputOptions out = options.output;

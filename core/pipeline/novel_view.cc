@@ -15,6 +15,9 @@
 namespace sv {
 namespace {
 
+// Helper views per mesh at most (HelperPoints): those that share the most points with it.
+constexpr int kMaxHelperViews = 4;
+
 // The used source that shares the most points with `view` and has F with it: the partner for
 // T-junction recovery (the paper's two-view setting), or -1.
 int TJunctionPartner(const SceneGeometry& geometry, const TransferResult& r, int view) {
@@ -120,6 +123,101 @@ DepthFrame BuildDepthFrame(const Scene& scene, const SceneGeometry& geometry,
   return f;
 }
 
+// Points `view` shows that no other used view does, but a helper does: a view of the scene that
+// the request neither draws from nor withholds (SourceMeshCache::Get). Such a point (a door's
+// corner behind a box in the partner, seen from further round) has a position in the partner
+// after all: the helpers are resected into the reconstruction of (view, partner) from the points
+// the three share, the point is triangulated from `view` and the helpers that show it, and
+// projected into the partner, where it becomes a virtual correspondence like a decal's
+// (decal_points.h). Refused: a helper whose resection does not fit its points within
+// max(1.5 px, 4 sigma); a point whose triangulation does not (an outlier, a mismatch), that lies
+// behind a camera, or whose partner position moves more than kMaxGain px per px of its helper
+// position along the epipolar line (a helper too close to `view` for the depth).
+std::vector<mesh::DecalPoint> HelperPoints(const Scene& scene, const SceneGeometry& geometry,
+                                           int view, int partner, const std::vector<int>& helpers,
+                                           const std::vector<PointId>& one_view) {
+  constexpr double kMaxGain = 3.0;
+  constexpr int kMinShared = 8;
+  std::vector<mesh::DecalPoint> out;
+  const PairGeometry* pair = geometry.FindPair(view, partner);
+  if (pair == nullptr || !pair->HasReconstruction() || helpers.empty() || one_view.empty())
+    return out;
+  const bool a = pair->view_a == view;
+  const Matrix34d& P_v = a ? pair->P_a : pair->P_b;
+  const Matrix34d& P_p = a ? pair->P_b : pair->P_a;
+  const double tol = std::max(1.5, 4.0 * pair->sigma_px);
+  const auto obs = [&](int v, PointId id) -> std::optional<Eigen::Vector2d> {
+    const auto i = geometry.views[size_t(v)].Find(id);
+    if (!i) return std::nullopt;
+    const ViewPoint& p = scene.views[size_t(v)].points[size_t(*i)];
+    return Eigen::Vector2d(p.x, p.y);
+  };
+  const auto reprojection = [](const Matrix34d& P, const Eigen::Vector4d& X,
+                               const Eigen::Vector2d& x) {
+    const Eigen::Vector3d y = P * X;
+    return y.z() > 0 ? (y.hnormalized() - x).norm() : std::numeric_limits<double>::infinity();
+  };
+  // Each helper resected from the pair's inliers it shows; dropped when it does not fit them.
+  std::map<int, Matrix34d> P_helper;
+  for (const int w : helpers) {
+    std::vector<Eigen::Vector4d> X;
+    std::vector<Eigen::Vector2d> x;
+    for (size_t j = 0; j < pair->points.size(); ++j)
+      if (pair->points[j].inlier)
+        if (const auto xw = obs(w, pair->points[j].id)) {
+          X.push_back(pair->X[j]);
+          x.push_back(*xw);
+        }
+    if (int(X.size()) < kMinShared) continue;
+    const auto P = ResectOriented(X, x, geometry.views[size_t(w)].T);
+    if (!P) continue;
+    double sum = 0.0;
+    for (size_t i = 0; i < X.size(); ++i)
+      sum += std::pow(std::min(reprojection(*P, X[i], x[i]), 1e3), 2);
+    if (std::sqrt(sum / double(X.size())) <= tol) P_helper[w] = *P;
+  }
+  if (P_helper.empty()) return out;
+  const Eigen::Matrix3d& T_v = geometry.views[size_t(view)].T;
+  for (const PointId id : one_view) {
+    const auto x_v = obs(view, id);
+    if (!x_v) continue;
+    std::vector<Matrix34d> cams = {T_v * P_v};
+    std::vector<Eigen::Vector2d> xs = {(T_v * x_v->homogeneous()).hnormalized()};
+    std::vector<std::pair<int, Eigen::Vector2d>> seen;  // Helper, pixel position.
+    for (const auto& [w, P] : P_helper)
+      if (const auto x_w = obs(w, id)) {
+        const Eigen::Matrix3d& T_w = geometry.views[size_t(w)].T;
+        cams.push_back(T_w * P);
+        xs.push_back((T_w * x_w->homogeneous()).hnormalized());
+        seen.emplace_back(w, *x_w);
+      }
+    if (seen.empty()) continue;
+    const auto triangulate = [&](const std::vector<Eigen::Vector2d>& x) {
+      Eigen::Vector4d X = TriangulateLinear(cams, x);
+      if ((P_v * X).z() < 0) X = -X;
+      return X;
+    };
+    const Eigen::Vector4d X = triangulate(xs);
+    bool fits = reprojection(P_v, X, *x_v) <= tol;
+    for (const auto& [w, x_w] : seen)
+      fits = fits && reprojection(P_helper[w], X, x_w) <= tol;
+    const Eigen::Vector3d y = P_p * X;
+    if (!fits || !(y.z() > 0) || !y.allFinite()) continue;
+    const Eigen::Vector2d x_p = y.hnormalized();
+    // Sensitivity: the first helper's position moved 1 px along its epipolar line of x_v.
+    const auto& [w0, x_w0] = seen.front();
+    const Eigen::Vector3d l = FundamentalFromCameras(P_v, P_helper[w0]) * x_v->homogeneous();
+    const Eigen::Vector2d dir = Eigen::Vector2d(l.y(), -l.x()).normalized();
+    std::vector<Eigen::Vector2d> moved = xs;
+    const Eigen::Matrix3d& T_w0 = geometry.views[size_t(w0)].T;
+    moved[1] = (T_w0 * (x_w0 + dir).homogeneous()).hnormalized();
+    const Eigen::Vector3d y_moved = P_p * triangulate(moved);
+    if (!(y_moved.z() > 0) || (y_moved.hnormalized() - x_p).norm() > kMaxGain) continue;
+    out.push_back({id, -1, x_p});
+  }
+  return out;
+}
+
 }  // namespace
 
 std::size_t SourceMesh::Bytes() const {
@@ -138,13 +236,33 @@ std::size_t SourceMesh::Bytes() const {
 
 std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
                                                        const SceneGeometry& geometry, int view,
-                                                       std::vector<int> views) const {
+                                                       std::vector<int> views,
+                                                       const std::vector<int>& withheld) const {
   std::sort(views.begin(), views.end());
   views.erase(std::unique(views.begin(), views.end()), views.end());
   if (view < 0 || view >= int(scene.views.size()) ||
       !std::binary_search(views.begin(), views.end(), view))
     throw std::logic_error("SourceMeshCache::Get: view not among the used views");
-  const auto key = std::make_pair(view, views);
+  // Helpers: the views neither used nor withheld (HelperPoints), at most kMaxHelperViews, those
+  // that share the most points with `view` first.
+  std::vector<int> helpers;
+  if (options_.helper_views && !options_.keep_all_points) {
+    std::vector<std::pair<size_t, int>> shared;
+    for (int w = 0; w < int(scene.views.size()); ++w) {
+      if (std::binary_search(views.begin(), views.end(), w) ||
+          std::find(withheld.begin(), withheld.end(), w) != withheld.end())
+        continue;
+      size_t n = 0;
+      for (const ViewPoint& p : scene.views[size_t(view)].points)
+        n += geometry.views[size_t(w)].Find(p.id).has_value();
+      if (n > 0) shared.emplace_back(n, w);
+    }
+    std::sort(shared.begin(), shared.end(), std::greater<>());
+    for (size_t i = 0; i < shared.size() && i < size_t(kMaxHelperViews); ++i)
+      helpers.push_back(shared[i].second);
+    std::sort(helpers.begin(), helpers.end());
+  }
+  const Key key{view, views, helpers};
   // Built under the lock: a mesh takes milliseconds, and a second worker asking for the same one
   // would only build it twice.
   std::lock_guard<std::mutex> lock(mutex_);
@@ -261,19 +379,40 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
     m->groups = mesh::FindPlanarGroups(m->tess, partners, m->consistency, options_.groups);
   };
   build(keep, {}, -1);
-  // Points only this view shows that lie on one of its planar groups: rebuilt with them.
-  if (options_.decal_points && m->groups.partner >= 0 && !options_.keep_all_points) {
+  // Points no other used view shows: placed in the partner by the helper views that show them,
+  // else by the planar group their edges end on (decals); the mesh is rebuilt with them.
+  if (!options_.keep_all_points) {
     std::vector<PointId> one_view;
     for (const ViewPoint& p : full.points)
       if (!keep.count(p.id)) one_view.push_back(p.id);
-    const mesh::ConsistencyPartner& part = partners[size_t(m->groups.partner)];
-    const std::vector<mesh::DecalPoint> decals =
-        mesh::FindDecalPoints(full, m->tess, m->groups, part, one_view);
-    if (!decals.empty()) {
+    // The groups' partner, else the used view with the pair reconstruction of most points.
+    int partner_view = m->groups.partner >= 0 ? partners[size_t(m->groups.partner)].view : -1;
+    for (int w : views) {
+      if (partner_view >= 0 || w == view) continue;
+      const PairGeometry* pair = geometry.FindPair(view, w);
+      if (pair == nullptr || !pair->HasReconstruction()) continue;
+      const PairGeometry* best = geometry.FindPair(view, partner_view);
+      if (partner_view < 0 || pair->points.size() > best->points.size()) partner_view = w;
+    }
+    std::vector<mesh::DecalPoint> placed;
+    if (partner_view >= 0)
+      placed = HelperPoints(scene, geometry, view, partner_view, helpers, one_view);
+    if (!placed.empty()) m->helpers = helpers;
+    if (options_.decal_points && m->groups.partner >= 0) {
+      std::unordered_set<PointId> by_helpers;
+      for (const mesh::DecalPoint& d : placed)
+        by_helpers.insert(d.id);
+      std::erase_if(one_view, [&](PointId id) { return by_helpers.count(id) > 0; });
+      const mesh::ConsistencyPartner& part = partners[size_t(m->groups.partner)];
+      for (const mesh::DecalPoint& d :
+           mesh::FindDecalPoints(full, m->tess, m->groups, part, one_view))
+        placed.push_back(d);
+    }
+    if (!placed.empty()) {
       std::unordered_set<PointId> more = keep;
-      for (const mesh::DecalPoint& d : decals)
+      for (const mesh::DecalPoint& d : placed)
         more.insert(d.id);
-      build(more, decals, part.view);
+      build(more, placed, partner_view);
     }
   }
   // Aligned once, on the final mesh (the decals are placed by the groups' corners' fits: aligning
@@ -472,7 +611,7 @@ NovelViewPlan PlanNovelView(const Scene& loaded, const ScenePrecomputation& pre,
             options.draw_sources.end())
       continue;
     const SceneView& view = scene.views[size_t(v)];
-    meshes.push_back(mesh_cache->Get(scene, geometry, v, r.views));
+    meshes.push_back(mesh_cache->Get(scene, geometry, v, r.views, options.withheld_views));
     const SourceMesh& m = *meshes.back();
     mesh::SourceRequest req;
     req.view = v;

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -58,6 +59,10 @@ struct PrecomputeOptions {
   // Points only one source shows that lie on one of its planar groups (a window corner on a wall
   // behind an occluder) join its mesh with a virtual correspondence (mesh/decal_points.h).
   bool decal_points = true;
+  // Points no other used view shows but another view of the scene does (one neither used nor
+  // withheld: a helper) join the mesh, placed by the reconstruction with the helpers resected into
+  // it (novel_view.cc, HelperPoints). Off: decals only (comparisons).
+  bool helper_views = true;
   // Triangulate every point of a view, not only those another used view shares (the others are
   // placed by a neighbouring plane; photo_consistency.h). Off: measured worse (more holes and
   // points placed on wrong planes) on the synthetic occlusion scenes.
@@ -96,7 +101,8 @@ inline bool PrecomputeWhole(const Scene& scene) {
 // constraints, and the points of its excluded regions. Built once per (view, set) and cached.
 struct SourceMesh {
   int view = -1;
-  std::vector<int> views;  // The used source views it was built for (ascending, view included).
+  std::vector<int> views;    // The used source views it was built for (ascending, view included).
+  std::vector<int> helpers;  // Views that placed points only `view` shows (HelperPoints).
   mesh::ViewTessellation tess;
   mesh::OrderGraph graph;
   // T-junctions of `view` against each other used view w with a fundamental matrix, by w.
@@ -124,15 +130,21 @@ class SourceMeshCache {
   SourceMeshCache(const PrecomputeOptions& options) : options_(options) {}
   // The mesh of `view` for the used source views `views` (must contain view). Throws InputError
   // for a scene whose edges or excluded regions the tessellation refuses.
+  // `withheld`: views that must take no part (the view a leave-one-out render is compared with);
+  // every other view of the scene may place the points only `view` shows (PrecomputeOptions::
+  // helper_views).
   std::shared_ptr<const SourceMesh> Get(const Scene& scene, const SceneGeometry& geometry, int view,
-                                        std::vector<int> views) const;
+                                        std::vector<int> views,
+                                        const std::vector<int>& withheld = {}) const;
   std::size_t size() const;
   std::size_t Bytes() const;
 
  private:
   PrecomputeOptions options_;
   mutable std::mutex mutex_;
-  mutable std::map<std::pair<int, std::vector<int>>, std::shared_ptr<const SourceMesh>> cache_;
+  // (view, used views, helper views).
+  using Key = std::tuple<int, std::vector<int>, std::vector<int>>;
+  mutable std::map<Key, std::shared_ptr<const SourceMesh>> cache_;
   mutable std::vector<cv::Mat> grey_;  // The views' grey images (photo-consistency), lazily.
 };
 
@@ -208,6 +220,9 @@ struct NovelViewOptions {
   // Source views whose triangles are drawn; empty = every view the transfer used. A subset keeps
   // the transfer's geometry (all views) and changes only the texture sources (comparisons).
   std::vector<int> draw_sources;
+  // Views that take no part (none of their points place another view's): the scene view a
+  // leave-one-out render is compared with.
+  std::vector<int> withheld_views;
 };
 
 struct NovelViewPlan {

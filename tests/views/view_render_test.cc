@@ -35,18 +35,22 @@ struct Rendered {
   cv::Mat bgra;
 };
 
-Rendered RenderView(const Scene& scene, const ScenePrecomputation& pre,
-                    const CalibrationCache& calibrations, const ViewRequest& request) {
-  Rendered out;
-  out.seeds = SeedsForView({scene, pre.geometry, calibrations}, request);
-  const NovelViewPlan plan = PlanNovelView(scene, pre, out.seeds.document, {}, "view");
+// The plan drawn on a fresh context with the default output options (BGRA, not encoded).
+cv::Mat Draw(const Scene& scene, const NovelViewPlan& plan) {
   auto group = render::GlShareGroup::Create();
   const auto textures = render::SceneTextures::Upload(group, scene);
   auto context = group->CreateContext();
   render::Renderer renderer(*context);
   NovelViewOutputOptions o;
   o.encode_image = false;
-  out.bgra = RenderNovelView(renderer, *textures, plan, o).bgra;
+  return RenderNovelView(renderer, *textures, plan, o).bgra;
+}
+
+Rendered RenderView(const Scene& scene, const ScenePrecomputation& pre,
+                    const CalibrationCache& calibrations, const ViewRequest& request) {
+  Rendered out;
+  out.seeds = SeedsForView({scene, pre.geometry, calibrations}, request);
+  out.bgra = Draw(scene, PlanNovelView(scene, pre, out.seeds.document, {}, "view"));
   return out;
 }
 
@@ -69,58 +73,64 @@ CameraSpec RelativeCamera(const Eigen::Matrix3d& Ra, const Eigen::Vector3d& ta,
   return c;
 }
 
-// Disabled: the issue's target (>= 30 dB, coverage >= 99%) is not met - 29.31 / 25.43 dB
-// (between_0_1 / extrapolated), the same as from the generator's own exact seeds, so the shortfall
-// is the renderer's on this scene (issue 12), not the camera's. Run it with
-// --gtest_also_run_disabled_tests; enable it when the renderer reaches the target.
-TEST(ViewRender, DISABLED_CameraAtASyntheticViewsTruePoseRendersIt) {
-  if (!render::testing::GlAvailable()) GTEST_SKIP() << "no GL context";
+// A camera at the true pose of one of the synthetic scene's novel views (not a scene view: every
+// view of the scene may take part), specified as the contract's camera relative to view 0, unit
+// view 1: the render against that view's true image over the hull of its seeds. Also printed:
+// the same view from the generator's own exact seeds, to tell the view's seeds from the renderer.
+struct PoseScore {
+  double psnr_db = 0.0, coverage = 0.0, from_truth_db = 0.0;
+};
+
+PoseScore CameraAtTruePose(const char* name) {
   synth::SynthOptions o;
   o.preset = synth::Preset::kHouse;
   const synth::SynthScene synth = synth::Synthesize(o);
   const Scene scene = synth::ToScene(synth);
   const ScenePrecomputation pre = PrecomputeScene(scene);
   const CalibrationCache calibrations;
-  for (const char* name : {"between_0_1", "extrapolated"}) {
-    SCOPED_TRACE(name);
-    const synth::GroundTruthView* novel = nullptr;
-    for (const auto& n : synth.novel)
-      if (n.name == name) novel = &n;
-    ASSERT_NE(novel, nullptr);
-    const auto& c0 = synth.views[0].camera;
-    const auto& c1 = synth.views[1].camera;
-    ViewRequest r;
-    r.width = novel->camera.width;
-    r.height = novel->camera.height;
-    r.view = RelativeCamera(c0.R, c0.t, novel->camera.R, novel->camera.t,
-                            (c0.Center() - c1.Center()).norm(), 0, 1);
-    const Rendered out = RenderView(scene, pre, calibrations, r);
-    const cv::Mat hull =
-        eval::HullMask(SeedPositions(out.seeds.document), r.width.value(), r.height.value());
-    const eval::ImageScore s = eval::ScoreImage(out.bgra, novel->render.image, hull);
-    std::printf(
-        "camera at %s's true pose: %.2f dB over the hull (coverage %.1f%%, %d seeds, "
-        "sources %s, focal %.1f px)\n",
-        name, s.psnr_db, 100 * s.coverage, int(out.seeds.document["seeds"].size()),
-        nlohmann::json(out.seeds.sources).dump().c_str(), out.seeds.camera->focal_px);
-    // The same view from the generator's own seeds (every point it exports, same sources):
-    // what the pipeline makes of exact seeds, to tell the view's seeds from the renderer.
-    nlohmann::json truth = synth::SeedsToJson(*novel);
-    truth["sources"] = out.seeds.sources;
-    const NovelViewPlan plan = PlanNovelView(scene, pre, truth, {}, "truth");
-    auto group = render::GlShareGroup::Create();
-    const auto textures = render::SceneTextures::Upload(group, scene);
-    auto context = group->CreateContext();
-    render::Renderer renderer(*context);
-    NovelViewOutputOptions no;
-    no.encode_image = false;
-    const cv::Mat from_truth = RenderNovelView(renderer, *textures, plan, no).bgra;
-    const eval::ImageScore st = eval::ScoreImage(from_truth, novel->render.image, hull);
-    std::printf("  the same view from the generator's seeds: %.2f dB over the same hull\n",
-                st.psnr_db);
-    EXPECT_GE(s.psnr_db, 30.0);
-    EXPECT_GE(s.coverage, 0.99);
-  }
+  const synth::GroundTruthView* novel = nullptr;
+  for (const auto& n : synth.novel)
+    if (n.name == name) novel = &n;
+  if (novel == nullptr) throw std::logic_error(std::string("no novel view ") + name);
+  const auto& c0 = synth.views[0].camera;
+  const auto& c1 = synth.views[1].camera;
+  ViewRequest r;
+  r.width = novel->camera.width;
+  r.height = novel->camera.height;
+  r.view = RelativeCamera(c0.R, c0.t, novel->camera.R, novel->camera.t,
+                          (c0.Center() - c1.Center()).norm(), 0, 1);
+  const Rendered out = RenderView(scene, pre, calibrations, r);
+  const cv::Mat hull =
+      eval::HullMask(SeedPositions(out.seeds.document), r.width.value(), r.height.value());
+  const eval::ImageScore s = eval::ScoreImage(out.bgra, novel->render.image, hull);
+  nlohmann::json truth = synth::SeedsToJson(*novel);
+  truth["sources"] = out.seeds.sources;
+  const cv::Mat from_truth = Draw(scene, PlanNovelView(scene, pre, truth, {}, "truth"));
+  const eval::ImageScore st = eval::ScoreImage(from_truth, novel->render.image, hull);
+  std::printf(
+      "camera at %s's true pose: %.2f dB over the hull (coverage %.1f%%, %d seeds, sources %s, "
+      "focal %.1f px); from the generator's seeds: %.2f dB over the same hull\n",
+      name, s.psnr_db, 100 * s.coverage, int(out.seeds.document["seeds"].size()),
+      nlohmann::json(out.seeds.sources).dump().c_str(), out.seeds.camera->focal_px, st.psnr_db);
+  return {s.psnr_db, s.coverage, st.psnr_db};
+}
+
+TEST(ViewRender, CameraAtASyntheticViewsTruePoseRendersIt) {
+  if (!render::testing::GlAvailable()) GTEST_SKIP() << "no GL context";
+  const PoseScore s = CameraAtTruePose("between_0_1");
+  EXPECT_GE(s.psnr_db, 30.0);
+  EXPECT_GE(s.coverage, 0.99);
+}
+
+// Disabled: the target (>= 30 dB, coverage >= 99%) is not met beyond view 2 - 25.43 dB, coverage
+// 98.5%, the same as from the generator's own exact seeds: the garage's right wall and roof, which
+// neither source (views 2 and 1) shows, are missing, and the house's right wall, seen more
+// frontally than in either, is magnified. Run it with --gtest_also_run_disabled_tests.
+TEST(ViewRender, DISABLED_CameraAtAnExtrapolatedTruePoseRendersIt) {
+  if (!render::testing::GlAvailable()) GTEST_SKIP() << "no GL context";
+  const PoseScore s = CameraAtTruePose("extrapolated");
+  EXPECT_GE(s.psnr_db, 30.0);
+  EXPECT_GE(s.coverage, 0.99);
 }
 
 struct MertonCamera {
