@@ -15,6 +15,9 @@ target_compile_definitions(sv_render_bench PRIVATE SV_DEFAULT_DATA_DIR="${SPARSE
 # Tessellation and occlusion (issue 4): CDT per view, order + cull per request, re-sort.
 sv_add_benchmark(sv_mesh_bench SOURCES mesh_bench.cc DEPS sv_mesh)
 
+# Scene load precomputation (issues 12, 16): every set of views' meshes of a whole scene.
+sv_add_benchmark(sv_load_bench SOURCES load_bench.cc DEPS sv_pipeline sv_synth)
+
 # The whole request chain (issue 5): per-stage times on real plans (synthetic house, Merton).
 add_executable(sv_pipeline_bench pipeline_bench.cc)
 target_link_libraries(sv_pipeline_bench PRIVATE sv_pipeline sv_synth sv_vgg sv_matching

@@ -59,7 +59,9 @@ nlohmann::json LeaveOneOutSeeds(const Scene& scene, int view, const std::vector<
   nlohmann::json seeds = nlohmann::json::array();
   for (const ViewPoint& p : pool)
     seeds.push_back({{"id", p.id}, {"x", p.x}, {"y", p.y}});
-  return {{"width", target.width}, {"height", target.height}, {"seeds", seeds}};
+  // Withheld: its own points take no part (they would place the points only one source shows).
+  return {
+      {"width", target.width}, {"height", target.height}, {"seeds", seeds}, {"withhold", {view}}};
 }
 
 namespace {
@@ -146,7 +148,6 @@ LeaveOneOutReport EvaluateLeaveOneOut(const Scene& scene, const ScenePrecomputat
         NovelViewOptions nv = options.novel;
         nv.transfer.sources = e.sources;
         nv.width = nv.height = 0;
-        nv.withheld_views = {k};  // Its own points place nothing.
         const NovelViewPlan plan =
             PlanNovelView(scene, pre, e.seeds_document, nv, "view " + std::to_string(k) + " seeds");
         NovelViewOutputOptions out = options.output;

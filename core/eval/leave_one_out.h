@@ -77,8 +77,8 @@ struct LeaveOneOutReport {
   LeaveOneOutSummary summary;
 };
 
-// The seeds document of view `view` rendered from `sources` (as described above); `shared` gets
-// the number of points the sources can transfer. InputError when fewer than 3 are shared.
+// The seeds document of view `view` rendered from `sources` (as described above), with `view`
+// withheld; `shared` gets the number of points the sources can transfer. InputError when fewer than 3 are shared.
 nlohmann::json LeaveOneOutSeeds(const Scene& scene, int view, const std::vector<int>& sources,
                                 double fraction, int min_seeds, std::uint64_t seed,
                                 int* shared = nullptr);

@@ -17,6 +17,8 @@ namespace {
 
 // Helper views per mesh at most (HelperPoints): those that share the most points with it.
 constexpr int kMaxHelperViews = 4;
+// Views whose alignment images the mesh cache keeps (SourceMeshCache::align_).
+constexpr int kAlignmentImageViews = 8;
 
 // The used source that shares the most points with `view` and has F with it: the partner for
 // T-junction recovery (the paper's two-view setting), or -1.
@@ -305,16 +307,31 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
   // The mesh of `points`; `decals` (points only this view shows, mesh/decal_points.h)
   // get their virtual position in the groups' partner.
   std::vector<mesh::ConsistencyPartner> partners;
+  // A view's smoothed image and gradients for group alignment, from the bounded cache.
+  const auto alignment_image = [&](int v) {
+    const auto it =
+        std::find_if(align_.begin(), align_.end(), [v](const auto& e) { return e.first == v; });
+    std::shared_ptr<const mesh::AlignmentImage> image;
+    if (it != align_.end()) {
+      image = it->second;
+      align_.erase(it);
+    } else {
+      image = std::make_shared<const mesh::AlignmentImage>(
+          mesh::MakeAlignmentImage(grey(v), options_.alignment.blur_sigma_px));
+      if (align_.size() >= size_t(kAlignmentImageViews)) align_.erase(align_.begin());
+    }
+    align_.emplace_back(v, image);
+    return image;
+  };
   const auto align = [&]() {
     if (!options_.align_groups || m->groups.partner < 0 || m->groups.vertices.empty()) return;
-    // Smoothed images of this view and of the groups' partner only (not cached: three float
-    // images per view would be most of a large scene's memory).
-    const double blur = options_.alignment.blur_sigma_px;
+    // Images of this view and of the groups' partner only.
+    const auto own = alignment_image(view);
+    const auto other = alignment_image(partners[size_t(m->groups.partner)].view);
     std::vector<mesh::AlignmentImage> partner_images(partners.size());
-    partner_images[size_t(m->groups.partner)] =
-        mesh::MakeAlignmentImage(partners[size_t(m->groups.partner)].grey, blur);
-    mesh::AlignPlanarGroups(m->tess, mesh::MakeAlignmentImage(grey(view), blur), partners,
-                            partner_images, &m->groups, options_.alignment);
+    partner_images[size_t(m->groups.partner)] = *other;
+    mesh::AlignPlanarGroups(m->tess, *own, partners, partner_images, &m->groups,
+                            options_.alignment);
   };
   const auto build = [&](const std::unordered_set<PointId>& points,
                          const std::vector<mesh::DecalPoint>& decals, int decal_view) {
@@ -433,6 +450,8 @@ std::size_t SourceMeshCache::Bytes() const {
   std::size_t bytes = 0;
   for (const auto& [k, m] : cache_)
     bytes += m->Bytes();
+  for (const auto& [v, a] : align_)
+    bytes += (a->grey.total() + a->dx.total() + a->dy.total()) * sizeof(float);
   for (const cv::Mat& g : grey_)  // Views with one channel share their pixels instead.
     if (!g.empty() && g.u && g.u->refcount == 1) bytes += g.total() * g.elemSize();
   return bytes;
@@ -529,6 +548,15 @@ ScenePrecomputation PrecomputeScene(const Scene& scene, const PrecomputeOptions&
   return pre;
 }
 
+void PrecomputePairMeshes(const Scene& scene, const ScenePrecomputation& pre) {
+  const int n = int(scene.views.size());
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b)
+      if (pre.geometry.FindPair(a, b) != nullptr)
+        for (const int v : {a, b})
+          pre.meshes->Get(scene, pre.geometry, v, {a, b});
+}
+
 NovelViewPlan PlanNovelView(const Scene& loaded, const ScenePrecomputation& pre,
                             const nlohmann::json& seeds_document, NovelViewOptions options,
                             const std::string& source) {
@@ -538,6 +566,10 @@ NovelViewPlan PlanNovelView(const Scene& loaded, const ScenePrecomputation& pre,
   const auto t0 = SteadyClock::now();
   const SeedsDocument doc = ParseSeedsDocument(seeds_document, source);
   if (doc.method) options.transfer.method = ParseTransferMethod(*doc.method);
+  for (const int v : doc.withhold)
+    if (std::find(options.withheld_views.begin(), options.withheld_views.end(), v) ==
+        options.withheld_views.end())
+      options.withheld_views.push_back(v);
   if (doc.sources && options.transfer.sources.empty()) options.transfer.sources = *doc.sources;
   // The scene densified among the views this request uses (named, else the automatic choice on
   // the scene as loaded), when densifying is on.

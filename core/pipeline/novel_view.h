@@ -83,11 +83,11 @@ struct PrecomputeOptions {
 };
 
 // Scenes of up to kWholeSceneViews views and kWholeSceneObservations point observations are worth
-// precomputing whole at load (every pair's geometry, every source subset's meshes, the textures
-// and the self-calibration), so that no request waits; larger ones compute each part on first
-// use (a request pays for the pairs, meshes and textures of the views it uses, once). The demo (3
-// views, 160 observations), the 5-view house (300) and Merton (3 views, about 1,700) are whole; 6
-// views of 5,000 points each spent minutes at load in 57 subsets' meshes.
+// precomputing whole at load (every pair's geometry, the meshes of every pair and of all views,
+// the textures and the self-calibration), so that no two-view request waits; larger ones compute
+// each part on first use (a request pays for the pairs, meshes and textures of the views it uses,
+// once). The demo (3 views, 160 observations), the 5-view house (300) and Merton (3 views, about
+// 1,700) are whole; 6 views of 5,000 points each spent minutes at load in 57 subsets' meshes.
 inline constexpr int kWholeSceneViews = 6;
 inline constexpr std::size_t kWholeSceneObservations = 5000;
 inline bool PrecomputeWhole(const Scene& scene) {
@@ -146,6 +146,10 @@ class SourceMeshCache {
   using Key = std::tuple<int, std::vector<int>, std::vector<int>>;
   mutable std::map<Key, std::shared_ptr<const SourceMesh>> cache_;
   mutable std::vector<cv::Mat> grey_;  // The views' grey images (photo-consistency), lazily.
+  // Smoothed images and gradients of the views that group alignment used last, at most
+  // kAlignmentImageViews (three float images per view: 5 MB at 768x576), most recent last. Made
+  // anew for each mesh they took most of a 6-view scene's load (57 sets of views, 186 meshes).
+  mutable std::vector<std::pair<int, std::shared_ptr<const mesh::AlignmentImage>>> align_;
 };
 
 // The scene densified among one set of used views (core/matching: corners of those views, tracked
@@ -195,6 +199,14 @@ struct ScenePrecomputation {
 
 // Throws InputError for a scene whose edges or excluded regions the tessellation refuses.
 ScenePrecomputation PrecomputeScene(const Scene& scene, const PrecomputeOptions& options = {});
+
+// Every view's mesh for every pair of views (the all-view meshes are PrecomputeScene's): what the
+// server builds at load for a scene PrecomputeWhole accepts, so that a request from two views (a
+// view between two photos, the viewer's default) pays no tessellation. A request from three or
+// more views (but not all) builds their meshes on first use, cached: at 6 views those are 57 sets
+// and 186 meshes, 1.5 s at load once planar groups were aligned on their pixels. bench/load_bench
+// times both.
+void PrecomputePairMeshes(const Scene& scene, const ScenePrecomputation& pre);
 
 struct NovelViewOptions {
   TransferOptions transfer;  // Method and sources; the document's own fields win (as in transfer).

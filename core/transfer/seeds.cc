@@ -79,14 +79,17 @@ SeedsDocument ParseSeedsDocument(const nlohmann::json& doc, const std::string& s
       Fail(source, f + ".id", "duplicate id " + std::to_string(seed.id));
     out.seeds.push_back(seed);
   }
-  if (doc.contains("sources") && !doc["sources"].is_null()) {
-    const auto& s = doc["sources"];
-    if (!s.is_array() || s.empty())
-      Fail(source, "sources", "must be a non-empty array of view indices, got " + s.dump());
+  // An array of distinct view indices (non-empty for sources).
+  const auto views = [&](const std::string& key, bool non_empty) {
+    const auto& s = doc[key];
+    if (!s.is_array() || (non_empty && s.empty()))
+      Fail(source, key,
+           std::string("must be ") + (non_empty ? "a non-empty" : "an") +
+               " array of view indices, got " + s.dump());
     std::vector<int> v;
     std::set<int> uniq;
     for (size_t i = 0; i < s.size(); ++i) {
-      const std::string f = "sources[" + std::to_string(i) + "]";
+      const std::string f = key + "[" + std::to_string(i) + "]";
       if (!s[i].is_number_integer() || s[i].get<long long>() < 0 ||
           s[i].get<long long>() > 1'000'000)
         Fail(source, f, "must be a non-negative view index, got " + s[i].dump());
@@ -94,7 +97,16 @@ SeedsDocument ParseSeedsDocument(const nlohmann::json& doc, const std::string& s
       if (!uniq.insert(idx).second) Fail(source, f, "duplicate view index " + std::to_string(idx));
       v.push_back(idx);
     }
-    out.sources = v;
+    return v;
+  };
+  if (doc.contains("sources") && !doc["sources"].is_null()) out.sources = views("sources", true);
+  if (doc.contains("withhold") && !doc["withhold"].is_null()) {
+    out.withhold = views("withhold", false);
+    for (size_t i = 0; i < out.withhold.size(); ++i)
+      if (out.sources && std::count(out.sources->begin(), out.sources->end(), out.withhold[i]))
+        Fail(source, "withhold[" + std::to_string(i) + "]",
+             "view " + std::to_string(out.withhold[i]) +
+                 " is also a source: a source cannot be withheld");
   }
   if (doc.contains("method") && !doc["method"].is_null()) {
     if (!doc["method"].is_string())
@@ -124,16 +136,17 @@ void ValidateSeedsAgainstScene(const SeedsDocument& doc, const Scene& scene,
     m << "; ids must be scene point ids (the same id in every view)";
     throw GeometryError(m.str(), "seeds[" + std::to_string(unknown[0]) + "].id");
   }
-  if (doc.sources) {
-    for (size_t i = 0; i < doc.sources->size(); ++i) {
-      const int v = (*doc.sources)[i];
-      if (v >= static_cast<int>(scene.views.size()))
-        throw GeometryError(source + ": sources[" + std::to_string(i) + "]: view " +
-                                std::to_string(v) + " does not exist (the scene has views 0.." +
+  const auto check = [&](const std::vector<int>& views, const std::string& key) {
+    for (size_t i = 0; i < views.size(); ++i)
+      if (views[i] >= static_cast<int>(scene.views.size()))
+        throw GeometryError(source + ": " + key + "[" + std::to_string(i) + "]: view " +
+                                std::to_string(views[i]) +
+                                " does not exist (the scene has views 0.." +
                                 std::to_string(scene.views.size() - 1) + ")",
-                            "sources[" + std::to_string(i) + "]");
-    }
-  }
+                            key + "[" + std::to_string(i) + "]");
+  };
+  if (doc.sources) check(*doc.sources, "sources");
+  check(doc.withhold, "withhold");
 }
 
 nlohmann::json SeedsFromView(const Scene& scene, int view, std::vector<int> sources,
@@ -171,8 +184,11 @@ nlohmann::json SeedsFromView(const Scene& scene, int view, std::vector<int> sour
   nlohmann::json seeds = nlohmann::json::array();
   for (const ViewPoint& p : shared)
     seeds.push_back({{"id", p.id}, {"x", p.x}, {"y", p.y}});
-  return {
-      {"width", target.width}, {"height", target.height}, {"seeds", seeds}, {"sources", sources}};
+  return {{"width", target.width},
+          {"height", target.height},
+          {"seeds", seeds},
+          {"sources", sources},
+          {"withhold", {view}}};
 }
 
 }  // namespace sv

@@ -153,6 +153,11 @@ TransferResult Transfer(const Scene& scene, const SceneGeometry& geometry, const
                          "sources");
       if (!uniq.insert(v).second)
         throw InputError("sources: view " + std::to_string(v) + " named twice", "sources");
+      if (std::find(doc.withhold.begin(), doc.withhold.end(), v) != doc.withhold.end())
+        throw InputError("sources: view " + std::to_string(v) +
+                             " is withheld by the seeds document (\"withhold\"): a source "
+                             "cannot be withheld",
+                         "sources");
     }
     if (selected.size() < 2)
       throw GeometryError(
@@ -173,7 +178,8 @@ TransferResult Transfer(const Scene& scene, const SceneGeometry& geometry, const
     std::stable_sort(order.begin(), order.end(),
                      [&](int a, int b) { return shared[a] > shared[b]; });
     for (int v : order)
-      if (shared[v] >= need && static_cast<int>(selected.size()) < options.max_auto_sources)
+      if (shared[v] >= need && static_cast<int>(selected.size()) < options.max_auto_sources &&
+          std::find(doc.withhold.begin(), doc.withhold.end(), v) == doc.withhold.end())
         selected.push_back(v);
     if (selected.size() < 2) {
       std::string counts;

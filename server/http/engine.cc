@@ -6,7 +6,6 @@
 #include "server/http/engine.h"
 
 #include <algorithm>
-#include <bit>
 #include <chrono>
 #include <mutex>
 #include <set>
@@ -66,8 +65,8 @@ std::size_t CpuBytes(const Scene& scene) {
 // The fields a transfer body may have: the seeds document's, and "report" (what POST /seeds
 // answers beside the document, ignored) so that its answer can be posted as it is.
 const std::set<std::string>& TransferFields() {
-  static const std::set<std::string> f = {"width",   "height", "seeds",
-                                          "sources", "method", "report"};
+  static const std::set<std::string> f = {"width",  "height", "seeds",   "sources",
+                                          "method", "report", "withhold"};
   return f;
 }
 const std::set<std::string>& RenderOptionFields() {
@@ -189,9 +188,9 @@ std::unique_ptr<WorkerState> Engine::CreateWorkerState() const {
 std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
   auto loaded = std::make_shared<LoadedScene>();
   auto state = std::make_shared<EngineSceneState>();
-  // Meshes for every set of two or more source views (up to 6 views: 57 sets) and every view's
-  // mesh with all views, so that no request pays a tessellation; beyond that they are built for
-  // the sets requests use, on first use, and cached.
+  // Meshes for every pair of views and every view's mesh with all views (PrecomputePairMeshes),
+  // so that no two-view request pays a tessellation; other sets of views, and every set beyond
+  // the eager limits, are built for the requests that use them, on first use, and cached.
   const int n = int(scene.views.size());
   const bool eager = PrecomputeWhole(scene);
   PrecomputeOptions precompute;
@@ -199,17 +198,8 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
   precompute.geometry.eager = eager;
   state->pre = PrecomputeScene(scene, precompute);
   auto t0 = SteadyClock::now();
-  if (eager) {
-    for (unsigned mask = 0; mask < (1u << n); ++mask) {
-      if (std::popcount(mask) < 2 || std::popcount(mask) == n) continue;
-      std::vector<int> views;
-      for (int v = 0; v < n; ++v)
-        if (mask & (1u << v)) views.push_back(v);
-      for (int v : views)
-        state->pre.meshes->Get(scene, state->pre.geometry, v, views);
-    }
-  }
-  const double subset_ms = MsSince(t0);
+  if (eager) PrecomputePairMeshes(scene, state->pre);
+  const double pair_mesh_ms = MsSince(t0);
   t0 = SteadyClock::now();
   // A large scene's textures are uploaded by the first render that uses each view.
   if (impl_->group)
@@ -272,7 +262,7 @@ std::shared_ptr<const LoadedScene> Engine::Prepare(Scene scene) const {
   loaded->engine_summary["render"] = state->textures != nullptr;
   loaded->engine_summary["precompute_ms"] = {
       {"geometry", state->pre.geometry_ms}, {"meshes", state->pre.mesh_ms},
-      {"subset_meshes", subset_ms},         {"textures", textures_ms},
+      {"pair_meshes", pair_mesh_ms},        {"textures", textures_ms},
       {"self_calibration", calibration_ms}, {"all_view_meshes", MsSince(t0)}};
   loaded->scene = std::move(scene);
   loaded->engine = std::move(state);

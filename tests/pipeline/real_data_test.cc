@@ -110,8 +110,12 @@ MertonRender RenderView1(const std::filesystem::path& dir, const std::vector<std
   for (size_t k = 0; k < all3.size() / 2; ++k)
     seeds.push_back({{"id", all3[k].id}, {"x", all3[k].x}, {"y", all3[k].y}});
   r.seeds = seeds.size();
-  const nlohmann::json doc = {
-      {"width", target.width}, {"height", target.height}, {"seeds", seeds}, {"sources", {0, 2}}};
+  // View 1 withheld: its own points place nothing in the sources' meshes.
+  const nlohmann::json doc = {{"width", target.width},
+                              {"height", target.height},
+                              {"seeds", seeds},
+                              {"sources", {0, 2}},
+                              {"withhold", {1}}};
   const NovelViewPlan plan = PlanNovelView(scene, pre, doc);
   EXPECT_EQ(plan.transfer.views, (std::vector<int>{0, 2}));
   r.counts = plan.plan.counts;

@@ -183,6 +183,9 @@ TEST(SeedsCli, WritesTheDocumentAndRefusesBadOptions) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json doc = ReadJson(seeds);
   EXPECT_EQ(doc["sources"], nlohmann::json::array({0, 2}));
+  // View 1 withheld: the render of its seeds is a leave-one-out render (its own points place
+  // nothing), as `sparseview eval` makes it.
+  EXPECT_EQ(doc["withhold"], nlohmann::json::array({1}));
   EXPECT_EQ(doc["width"], 768);
   EXPECT_GT(doc["seeds"].size(), 10u);
   // The render of view 1 from views 0 and 2 goes through (T-junctions detected on the way).

@@ -90,6 +90,38 @@ TEST_F(Refusal, MalformedDocuments) {
               HasSubstr("unknown transfer method 'magic' (accepted: all-seeds, paper, epipolar)"));
 }
 
+// "withhold": views that take no part. Malformed lists, a withheld source and a view that does
+// not exist are refused; without "sources" the automatic choice passes over them.
+TEST_F(Refusal, WithheldViews) {
+  nlohmann::json j = SeedsJson(in_.doc);
+  j["withhold"] = "2";
+  EXPECT_THAT(Input(j), HasSubstr("withhold: must be an array of view indices"));
+  j["withhold"] = {2, 2};
+  EXPECT_THAT(Input(j), HasSubstr("withhold[1]: duplicate view index 2"));
+  j["withhold"] = {-1};
+  EXPECT_THAT(Input(j), HasSubstr("withhold[0]: must be a non-negative view index"));
+  j["sources"] = {0, 1};
+  j["withhold"] = {1};
+  EXPECT_THAT(Input(j), HasSubstr("withhold[0]: view 1 is also a source"));
+  EXPECT_EQ(field_, "withhold[0]");
+  j.erase("sources");
+  j["withhold"] = {7};
+  EXPECT_THAT(Geometry(j), HasSubstr("withhold[0]: view 7 does not exist"));
+  // Sources from the options (as `--sources` gives them) against the document's withheld view.
+  j["withhold"] = {1};
+  TransferOptions opt;
+  opt.sources = {0, 1};
+  EXPECT_THAT(Message<InputError>([&] { RunTransferRequest(in_.scene, in_.geometry, j, opt); }),
+              HasSubstr("sources: view 1 is withheld"));
+  // The automatic choice: all three views share the seeds; view 1 withheld leaves 0 and 2.
+  const nlohmann::json all = RunTransferRequest(in_.scene, in_.geometry, SeedsJson(in_.doc));
+  ASSERT_EQ(all["sources"].size(), 3u);
+  const nlohmann::json r = RunTransferRequest(in_.scene, in_.geometry, j);
+  ASSERT_EQ(r["sources"].size(), 2u);
+  EXPECT_EQ(r["sources"][0]["view"], 0);
+  EXPECT_EQ(r["sources"][1]["view"], 2);
+}
+
 TEST_F(Refusal, NonFiniteAndAbsurdCoordinates) {
   nlohmann::json j = SeedsJson(in_.doc);
   j["seeds"][4]["x"] = std::numeric_limits<double>::quiet_NaN();

@@ -46,11 +46,15 @@ cv::Mat Draw(const Scene& scene, const NovelViewPlan& plan) {
   return RenderNovelView(renderer, *textures, plan, o).bgra;
 }
 
+// `withhold`: scene views that take no part in the render (the view it is compared with).
 Rendered RenderView(const Scene& scene, const ScenePrecomputation& pre,
-                    const CalibrationCache& calibrations, const ViewRequest& request) {
+                    const CalibrationCache& calibrations, const ViewRequest& request,
+                    const std::vector<int>& withhold = {}) {
   Rendered out;
   out.seeds = SeedsForView({scene, pre.geometry, calibrations}, request);
-  out.bgra = Draw(scene, PlanNovelView(scene, pre, out.seeds.document, {}, "view"));
+  nlohmann::json doc = out.seeds.document;
+  if (!withhold.empty()) doc["withhold"] = withhold;
+  out.bgra = Draw(scene, PlanNovelView(scene, pre, doc, {}, "view"));
   return out;
 }
 
@@ -189,7 +193,7 @@ TEST(ViewRender, DISABLED_MertonCameraAtView1sPose) {
   ViewRequest r;
   r.view = RelativeCamera(c0.R, c0.t, c1.R, c1.t, unit, 0, 2);
   r.sources = std::vector<int>{0, 2};  // View 1 takes no part: not in the calibration either.
-  const Rendered out = RenderView(scene, pre, calibrations, r);
+  const Rendered out = RenderView(scene, pre, calibrations, r, {1});
   const auto& calib = *out.seeds.calibration;
   std::printf("self-calibration of views 0 and 2: focal %.1f / %.1f px, RMS %.3f px\n",
               calib.Find(0)->camera.focal_px, calib.Find(2)->camera.focal_px, calib.rms_px);
