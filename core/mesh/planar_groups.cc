@@ -60,6 +60,12 @@ std::optional<FittedHomography> FitHomography(const std::vector<Eigen::Vector2d>
   FittedHomography out;
   out.dst_from_src = Td.inverse() * Hn * Ts;
   if (!out.dst_from_src.allFinite()) return std::nullopt;
+  // Signed so that the points map with a positive third coordinate (the null vector's sign is
+  // the SVD's choice; callers test w > 0 for a point in front).
+  int positive = 0;
+  for (size_t i = 0; i < n; ++i)
+    positive += (out.dst_from_src * src[i].homogeneous()).z() > 0;
+  if (2 * positive < int(n)) out.dst_from_src = -out.dst_from_src;
   for (size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d y = out.dst_from_src * src[i].homogeneous();
     if (!(std::abs(y.z()) > 0)) return std::nullopt;

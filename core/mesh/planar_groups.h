@@ -58,8 +58,9 @@ PlanarGroups FindPlanarGroups(const ViewTessellation& tess,
                               const TriangleConsistency& consistency,
                               const PlanarGroupOptions& options = {});
 
-// Least-squares homography dst ~ H src (normalized DLT), and the largest residual |H src - dst|
-// (px); nullopt for fewer than four points or a degenerate set.
+// Least-squares homography dst ~ H src (normalized DLT), signed so that most of `src` map with a
+// positive third coordinate (callers test w > 0 for "in front"), and the largest residual
+// |H src - dst| (px); nullopt for fewer than four points or a degenerate set.
 struct FittedHomography {
   Eigen::Matrix3d dst_from_src = Eigen::Matrix3d::Identity();
   double max_residual_px = 0.0;
