@@ -395,42 +395,61 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
     if (!options_.planar_groups) return;
     m->groups = mesh::FindPlanarGroups(m->tess, partners, m->consistency, options_.groups);
   };
-  build(keep, {}, -1);
-  // Points no other used view shows: placed in the partner by the helper views that show them,
-  // else by the planar group their edges end on (decals); the mesh is rebuilt with them.
-  if (!options_.keep_all_points) {
-    std::vector<PointId> one_view;
-    for (const ViewPoint& p : full.points)
-      if (!keep.count(p.id)) one_view.push_back(p.id);
-    // The groups' partner, else the used view with the pair reconstruction of most points.
-    int partner_view = m->groups.partner >= 0 ? partners[size_t(m->groups.partner)].view : -1;
-    for (int w : views) {
-      if (partner_view >= 0 || w == view) continue;
-      const PairGeometry* pair = geometry.FindPair(view, w);
-      if (pair == nullptr || !pair->HasReconstruction()) continue;
-      const PairGeometry* best = geometry.FindPair(view, partner_view);
-      if (partner_view < 0 || pair->points.size() > best->points.size()) partner_view = w;
+  // Points no other used view shows: placed in the partner by the helper views that show them
+  // (HelperPoints), else by the planar group their edges end on (decals). The partner of a pair is
+  // known before the mesh, so the helpers' points go into its first build; for more views it is
+  // the planar groups' choice, and the mesh is rebuilt with what was placed.
+  std::vector<PointId> one_view;
+  for (const ViewPoint& p : full.points)
+    if (!keep.count(p.id)) one_view.push_back(p.id);
+  std::vector<mesh::DecalPoint> placed;
+  const auto place_by_helpers = [&](int partner_view) {
+    placed = HelperPoints(scene, geometry, view, partner_view, helpers, one_view);
+    if (placed.empty()) return;
+    m->helpers = helpers;
+    std::unordered_set<PointId> by_helpers;
+    for (const mesh::DecalPoint& d : placed)
+      by_helpers.insert(d.id);
+    std::erase_if(one_view, [&](PointId id) { return by_helpers.count(id) > 0; });
+  };
+  const auto with_placed = [&] {
+    std::unordered_set<PointId> more = keep;
+    for (const mesh::DecalPoint& d : placed)
+      more.insert(d.id);
+    return more;
+  };
+  int partner_view = -1;
+  if (!options_.keep_all_points && views.size() == 2) {
+    const int other = views[0] == view ? views[1] : views[0];
+    const PairGeometry* pair = geometry.FindPair(view, other);
+    if (pair != nullptr && pair->HasReconstruction()) {
+      partner_view = other;
+      place_by_helpers(partner_view);
     }
-    std::vector<mesh::DecalPoint> placed;
-    if (partner_view >= 0)
-      placed = HelperPoints(scene, geometry, view, partner_view, helpers, one_view);
-    if (!placed.empty()) m->helpers = helpers;
-    if (options_.decal_points && m->groups.partner >= 0) {
-      std::unordered_set<PointId> by_helpers;
-      for (const mesh::DecalPoint& d : placed)
-        by_helpers.insert(d.id);
-      std::erase_if(one_view, [&](PointId id) { return by_helpers.count(id) > 0; });
+  }
+  build(with_placed(), placed, placed.empty() ? -1 : partner_view);
+  if (!options_.keep_all_points) {
+    const size_t built_with = placed.size();
+    if (partner_view < 0) {
+      // The groups' partner, else the used view with the pair reconstruction of most points.
+      partner_view = m->groups.partner >= 0 ? partners[size_t(m->groups.partner)].view : -1;
+      for (int w : views) {
+        if (partner_view >= 0 || w == view) continue;
+        const PairGeometry* pair = geometry.FindPair(view, w);
+        if (pair == nullptr || !pair->HasReconstruction()) continue;
+        const PairGeometry* best = geometry.FindPair(view, partner_view);
+        if (partner_view < 0 || pair->points.size() > best->points.size()) partner_view = w;
+      }
+      if (partner_view >= 0) place_by_helpers(partner_view);
+    }
+    if (options_.decal_points && m->groups.partner >= 0 &&
+        partners[size_t(m->groups.partner)].view == partner_view) {
       const mesh::ConsistencyPartner& part = partners[size_t(m->groups.partner)];
       for (const mesh::DecalPoint& d :
            mesh::FindDecalPoints(full, m->tess, m->groups, part, one_view))
         placed.push_back(d);
     }
-    if (!placed.empty()) {
-      std::unordered_set<PointId> more = keep;
-      for (const mesh::DecalPoint& d : placed)
-        more.insert(d.id);
-      build(more, placed, partner_view);
-    }
+    if (placed.size() != built_with) build(with_placed(), placed, partner_view);
   }
   // Aligned once, on the final mesh (the decals are placed by the groups' corners' fits: aligning
   // both meshes tripled the load time of the 5-view house).
