@@ -98,7 +98,9 @@ inline bool PrecomputeWhole(const Scene& scene) {
 // One source view's mesh for one set of used source views: what is triangulated is the view's
 // points that are seen in at least one OTHER used view (only those can be transferred; a triangle
 // with a corner the transfer cannot place would leave a hole), its edges between them as
-// constraints, and the points of its excluded regions. Built once per (view, set) and cached.
+// constraints, and the points of its excluded regions; plus the points only it shows that helper
+// views or its planar groups place (virtual_matches). Built once per (view, set, helpers) and
+// cached.
 struct SourceMesh {
   int view = -1;
   std::vector<int> views;    // The used source views it was built for (ascending, view included).
@@ -111,8 +113,9 @@ struct SourceMesh {
   // all 1 when the scene's images are not decoded.
   mesh::TriangleConsistency consistency;
   mesh::PlanarGroups groups;  // Triangles of one plane (mesh/planar_groups.h).
-  // Points only this view shows that lie on one of its planar groups (mesh/decal_points.h): their
-  // virtual position in the groups' partner, transferred with the point at request time.
+  // Points no other used view shows, placed by helper views (HelperPoints) or on one of its planar
+  // groups (mesh/decal_points.h): their virtual position in the partner, transferred with the
+  // point at request time.
   struct VirtualMatch {
     int vertex = -1;
     int other_view = -1;
