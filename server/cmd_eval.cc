@@ -202,24 +202,30 @@ void AddEvalCommand(CLI::App& app) {
                   "px of parallax a photo-inconsistent triangle is put back by (comparisons)");
   cmd->add_option("--min-weight", args->min_weight,
                   "leave out triangles photo-consistency weighs below this (comparisons)");
-  cmd->add_flag("--no-fill", args->no_fill, "leave disocclusion holes unfilled (comparisons)");
-  cmd->add_flag("--keep-all-points", args->keep_all_points,
-                "keep the points only one source shows in its mesh, placed by a neighbouring plane "
-                "(comparisons)");
-  cmd->add_flag("--no-densify", args->no_densify,
-                "do not densify among the sources of each view (comparisons)");
-  cmd->add_flag("--no-groups", args->no_groups,
-                "fill every triangle by its own map, not one homography per planar group "
-                "(comparisons)");
-  cmd->add_flag("--no-align", args->no_align,
-                "fill planar groups by the fit to their corners, not by their planes aligned on "
-                "their pixels (comparisons)");
-  cmd->add_flag("--no-decals", args->no_decals,
-                "leave out the points only one source shows even where two of their edges end on "
-                "one planar group (comparisons)");
-  cmd->add_flag("--no-helpers", args->no_helpers,
-                "leave out the points only one source shows even where a view that is neither a "
-                "source nor the rendered one shows them too (comparisons)");
+  // Switches that turn a part of the pipeline off, for comparisons.
+  const struct {
+    const char* name;
+    bool* flag;
+    const char* what;
+  } switches[] = {
+      {"--no-fill", &args->no_fill, "leave disocclusion holes unfilled"},
+      {"--keep-all-points", &args->keep_all_points,
+       "keep the points only one source shows in its mesh, placed by a neighbouring plane"},
+      {"--no-densify", &args->no_densify, "do not densify among the sources of each view"},
+      {"--no-groups", &args->no_groups,
+       "fill every triangle by its own map, not one homography per planar group"},
+      {"--no-align", &args->no_align,
+       "fill planar groups by the fit to their corners, not by their planes aligned on their "
+       "pixels"},
+      {"--no-decals", &args->no_decals,
+       "leave out the points only one source shows even where two of their edges end on one "
+       "planar group"},
+      {"--no-helpers", &args->no_helpers,
+       "leave out the points only one source shows even where a view that is neither a source "
+       "nor the rendered one shows them too"},
+  };
+  for (const auto& s : switches)
+    cmd->add_flag(s.name, *s.flag, std::string(s.what) + " (comparisons)");
   cmd->add_option("--replan-below", args->replan_below,
                   "plane selection: own consistency below which other planes are tried "
                   "(comparisons)");

@@ -245,19 +245,28 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
   if (view < 0 || view >= int(scene.views.size()) ||
       !std::binary_search(views.begin(), views.end(), view))
     throw std::logic_error("SourceMeshCache::Get: view not among the used views");
+  // Built under the lock: a mesh takes milliseconds, and a second worker asking for the same one
+  // would only build it twice.
+  std::lock_guard<std::mutex> lock(mutex_);
   // Helpers: the views neither used nor withheld (HelperPoints), at most kMaxHelperViews, those
-  // that share the most points with `view` first.
+  // that share the most points with `view` first (counted once per pair of views: this runs for
+  // every source of every request).
   std::vector<int> helpers;
   if (options_.helper_views && !options_.keep_all_points) {
-    std::vector<std::pair<size_t, int>> shared;
-    for (int w = 0; w < int(scene.views.size()); ++w) {
+    const size_t n = scene.views.size();
+    if (shared_.size() != n * n) shared_.assign(n * n, -1);
+    std::vector<std::pair<int, int>> shared;
+    for (int w = 0; w < int(n); ++w) {
       if (std::binary_search(views.begin(), views.end(), w) ||
           std::find(withheld.begin(), withheld.end(), w) != withheld.end())
         continue;
-      size_t n = 0;
-      for (const ViewPoint& p : scene.views[size_t(view)].points)
-        n += geometry.views[size_t(w)].Find(p.id).has_value();
-      if (n > 0) shared.emplace_back(n, w);
+      int& count = shared_[size_t(view) * n + size_t(w)];
+      if (count < 0) {
+        count = 0;
+        for (const ViewPoint& p : scene.views[size_t(view)].points)
+          count += geometry.views[size_t(w)].Find(p.id).has_value();
+      }
+      if (count > 0) shared.emplace_back(count, w);
     }
     std::sort(shared.begin(), shared.end(), std::greater<>());
     for (size_t i = 0; i < shared.size() && i < size_t(kMaxHelperViews); ++i)
@@ -265,9 +274,6 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
     std::sort(helpers.begin(), helpers.end());
   }
   const Key key{view, views, helpers};
-  // Built under the lock: a mesh takes milliseconds, and a second worker asking for the same one
-  // would only build it twice.
-  std::lock_guard<std::mutex> lock(mutex_);
   if (auto it = cache_.find(key); it != cache_.end()) return it->second;
   const auto t0 = SteadyClock::now();
   auto m = std::make_shared<SourceMesh>();
@@ -585,10 +591,6 @@ NovelViewPlan PlanNovelView(const Scene& loaded, const ScenePrecomputation& pre,
   const auto t0 = SteadyClock::now();
   const SeedsDocument doc = ParseSeedsDocument(seeds_document, source);
   if (doc.method) options.transfer.method = ParseTransferMethod(*doc.method);
-  for (const int v : doc.withhold)
-    if (std::find(options.withheld_views.begin(), options.withheld_views.end(), v) ==
-        options.withheld_views.end())
-      options.withheld_views.push_back(v);
   if (doc.sources && options.transfer.sources.empty()) options.transfer.sources = *doc.sources;
   // The scene densified among the views this request uses (named, else the automatic choice on
   // the scene as loaded), when densifying is on.
@@ -662,7 +664,7 @@ NovelViewPlan PlanNovelView(const Scene& loaded, const ScenePrecomputation& pre,
             options.draw_sources.end())
       continue;
     const SceneView& view = scene.views[size_t(v)];
-    meshes.push_back(mesh_cache->Get(scene, geometry, v, r.views, options.withheld_views));
+    meshes.push_back(mesh_cache->Get(scene, geometry, v, r.views, doc.withhold));
     const SourceMesh& m = *meshes.back();
     mesh::SourceRequest req;
     req.view = v;

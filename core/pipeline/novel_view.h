@@ -149,6 +149,8 @@ class SourceMeshCache {
   using Key = std::tuple<int, std::vector<int>, std::vector<int>>;
   mutable std::map<Key, std::shared_ptr<const SourceMesh>> cache_;
   mutable std::vector<cv::Mat> grey_;  // The views' grey images (photo-consistency), lazily.
+  // Points view a shows that view b shows too, at [a * views + b] (-1: not counted yet).
+  mutable std::vector<int> shared_;
   // Smoothed images and gradients of the views that group alignment used last, at most
   // kAlignmentImageViews (three float images per view: 5 MB at 768x576), most recent last. Made
   // anew for each mesh they took most of a 6-view scene's load (57 sets of views, 186 meshes).
@@ -235,9 +237,6 @@ struct NovelViewOptions {
   // Source views whose triangles are drawn; empty = every view the transfer used. A subset keeps
   // the transfer's geometry (all views) and changes only the texture sources (comparisons).
   std::vector<int> draw_sources;
-  // Views that take no part (none of their points place another view's): the scene view a
-  // leave-one-out render is compared with.
-  std::vector<int> withheld_views;
 };
 
 struct NovelViewPlan {
