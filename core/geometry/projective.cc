@@ -1,6 +1,7 @@
 #include "core/geometry/projective.h"
 
 #include <Eigen/Dense>
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/QR>
 #include <Eigen/SVD>
@@ -48,9 +49,12 @@ Eigen::Vector4d TriangulateLinear(std::span<const Matrix34d> cameras,
     A.row(2 * i) = x[i].x() * P.row(2) - P.row(0);
     A.row(2 * i + 1) = x[i].y() * P.row(2) - P.row(1);
   }
-  Eigen::Matrix4d M = A.transpose() * A;
-  Eigen::JacobiSVD<Eigen::Matrix4d> svd(M, Eigen::ComputeFullV);
-  return svd.matrixV().col(3);
+  // The least singular vector of A is the eigenvector of A^T A with the least eigenvalue: a
+  // symmetric 4x4 eigensolver, several times faster than the SVD of the same matrix (per point of
+  // every request's transfer and plan).
+  const Eigen::Matrix4d M = A.transpose() * A;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(M);
+  return es.eigenvectors().col(0);
 }
 
 std::optional<Matrix34d> ResectDlt(std::span<const Eigen::Vector4d> X,

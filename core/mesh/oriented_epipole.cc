@@ -1,5 +1,6 @@
 #include "core/mesh/oriented_epipole.h"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <array>
@@ -77,8 +78,9 @@ std::optional<OrientedEpipoles> OrientEpipoles(const Eigen::Matrix3d& F_novel_fr
         A.row(1) << 0, -1, p.y(), 0;
         A.row(2) = q.x() * P2.row(2) - P2.row(0);
         A.row(3) = q.y() * P2.row(2) - P2.row(1);
-        Eigen::JacobiSVD<Eigen::Matrix4d> s4(A, Eigen::ComputeFullV);
-        const Eigen::Vector4d X = s4.matrixV().col(3);
+        // The least singular vector of A (two-view DLT), as the least eigenvector of A^T A.
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(A.transpose() * A);
+        const Eigen::Vector4d X = es.eigenvectors().col(0);
         if (std::abs(X(3)) < 1e-12 * X.head<3>().norm()) continue;
         const Eigen::Vector3d X3 = X.head<3>() / X(3);
         if (X3.z() > 0 && (h.R * X3 + h.t).z() > 0) ++h.in_front;

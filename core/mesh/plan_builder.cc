@@ -64,7 +64,7 @@ std::optional<Eigen::Matrix3d> AlignedGroupSrcFromDst(const SourceRequest& reque
       g >= groups.plane_points.size())
     return std::nullopt;
   const std::vector<Eigen::Vector2d>& x = groups.plane_points[g];
-  const std::vector<std::optional<Eigen::Vector2d>> n = request.group_plane(*groups.w_from_v[g], x);
+  const std::vector<std::optional<Eigen::Vector2d>> n = request.group_plane(g);
   std::vector<Eigen::Vector2d> a, b;
   for (size_t i = 0; i < x.size() && i < n.size(); ++i)
     if (n[i]) {

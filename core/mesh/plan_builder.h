@@ -112,13 +112,11 @@ struct SourceRequest {
   // Planar groups of the tessellation (planar_groups.h): each usable group's triangles are filled
   // by one homography fitted to all its vertices. Null: every triangle its own map.
   const PlanarGroups* groups = nullptr;
-  // Transfers points of one plane to the novel view, given the homography that plane induces
-  // into the groups' partner view (groups->partner_view): with it, a group aligned on its pixels
-  // (group_alignment.h) is filled by its aligned plane (virtual correspondences at its vertices),
-  // not by the fit to its corners' novel positions. Empty: the corners' fit.
-  std::function<std::vector<std::optional<Eigen::Vector2d>>(
-      const Eigen::Matrix3d& partner_from_src, const std::vector<Eigen::Vector2d>& x_src)>
-      group_plane;
+  // The novel positions of an aligned group's plane points (groups->plane_points[g]: virtual
+  // correspondences at its vertices on the plane aligned into the groups' partner view,
+  // group_alignment.h): with it, such a group is filled by its aligned plane, not by the fit to
+  // its corners' novel positions. Empty: the corners' fit.
+  std::function<std::vector<std::optional<Eigen::Vector2d>>(size_t group)> group_plane;
   // Homography mode (a planar scene, a pure rotation: "model only what the scene needs"): one
   // homography maps the whole source view, so every vertex goes where it puts it and every
   // triangle is filled by its inverse, exactly; no epipoles, order, culling or T-junctions.

@@ -1,5 +1,6 @@
 #include "core/mesh/planar_groups.h"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/QR>
 #include <Eigen/SVD>
@@ -51,10 +52,29 @@ std::optional<FittedHomography> FitHomography(const std::vector<Eigen::Vector2d>
   } else {
     R.topRows(A.rows()) = A;
   }
-  const Eigen::JacobiSVD<Eigen::Matrix<double, 9, 9>> svd(R, Eigen::ComputeFullV);
-  const Eigen::VectorXd h = svd.matrixV().col(8);
+  // Its right singular vectors are the eigenvectors of R^T R (= A^T A): a symmetric eigensolver,
+  // a fraction of the 9x9 SVD's time (this runs per planar group of every request). The squared
+  // matrix loses the small end of the spectrum to rounding, so (1) the singular values that the
+  // degeneracy test compares are taken as |R v|, accurate for any unit v, and (2) the null vector
+  // is refined on R itself: with its largest component k fixed to 1, the least-squares solution
+  // of R h = 0 over the other eight (exact for exact points, like the SVD's).
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> es(R.transpose() * R);
+  if (es.info() != Eigen::Success) return std::nullopt;
   // Degenerate (collinear points): a second null direction.
-  if (svd.singularValues()(7) < 1e-9 * svd.singularValues()(0)) return std::nullopt;
+  const double s1 = (R * es.eigenvectors().col(8)).norm();
+  const double s8 = (R * es.eigenvectors().col(1)).norm();
+  if (!(s8 >= 1e-9 * s1)) return std::nullopt;
+  Eigen::Matrix<double, 9, 1> h = es.eigenvectors().col(0);
+  int k = 0;
+  h.cwiseAbs().maxCoeff(&k);
+  Eigen::Matrix<double, 9, 8> Rk;
+  for (int c = 0, j = 0; c < 9; ++c)
+    if (c != k) Rk.col(j++) = R.col(c);
+  const Eigen::Matrix<double, 8, 1> rest = Rk.householderQr().solve(-R.col(k));
+  if (rest.allFinite()) {
+    for (int c = 0, j = 0; c < 9; ++c)
+      h(c) = c == k ? 1.0 : rest(j++);
+  }
   Eigen::Matrix3d Hn;
   Hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
   FittedHomography out;

@@ -233,6 +233,8 @@ std::size_t SourceMesh::Bytes() const {
   for (const auto& [w, tj] : tjunctions)
     bytes += tj.size() * sizeof(mesh::TJunction);
   bytes += virtual_matches.size() * sizeof(VirtualMatch);
+  for (const auto& X : group_plane_X)
+    bytes += X.size() * sizeof(Eigen::Vector4d);
   return bytes;
 }
 
@@ -338,6 +340,11 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
     partner_images[size_t(m->groups.partner)] = *other;
     mesh::AlignPlanarGroups(m->tess, *own, partners, partner_images, &m->groups,
                             options_.alignment);
+    m->group_plane_X.assign(m->groups.w_from_v.size(), {});
+    for (size_t g = 0; g < m->groups.w_from_v.size(); ++g)
+      if (m->groups.w_from_v[g])
+        m->group_plane_X[g] = TriangulateOnPlane(geometry, view, m->groups.partner_view,
+                                                 *m->groups.w_from_v[g], m->groups.plane_points[g]);
   };
   const auto build = [&](const std::unordered_set<PointId>& points,
                          const std::vector<mesh::DecalPoint>& decals, int decal_view) {
@@ -674,9 +681,11 @@ NovelViewPlan PlanNovelView(const Scene& loaded, const ScenePrecomputation& pre,
     req.groups = &m.groups;
     if (options.align_groups && m.groups.aligned > 0) {
       const int w = m.groups.partner_view;
-      req.group_plane = [&r, &geometry, v, w](const Eigen::Matrix3d& w_from_v,
-                                              const std::vector<Eigen::Vector2d>& x) {
-        return TransferOnPlane(r, geometry, v, w, w_from_v, x);
+      const SourceMesh* mesh = &m;  // Held by `meshes` for the request.
+      req.group_plane = [&r, &geometry, mesh, v, w](size_t g) {
+        return g < mesh->group_plane_X.size()
+                   ? TransferOnPlane(r, geometry, v, w, mesh->group_plane_X[g])
+                   : std::vector<std::optional<Eigen::Vector2d>>();
       };
     }
     req.F_novel_from_src = link.F_novel_from_src;

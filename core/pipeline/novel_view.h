@@ -113,6 +113,9 @@ struct SourceMesh {
   // all 1 when the scene's images are not decoded.
   mesh::TriangleConsistency consistency;
   mesh::PlanarGroups groups;  // Triangles of one plane (mesh/planar_groups.h).
+  // Per aligned group, its plane points (groups.plane_points) in the projective reconstruction of
+  // (view, groups.partner_view) (TriangulateOnPlane): a request only projects them.
+  std::vector<std::vector<Eigen::Vector4d>> group_plane_X;
   // Points no other used view shows, placed by helper views (HelperPoints) or on one of its planar
   // groups (mesh/decal_points.h): their virtual position in the partner, transferred with the
   // point at request time.

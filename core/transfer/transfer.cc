@@ -436,14 +436,12 @@ std::optional<TransferredPoint> TransferCorrespondence(const TransferResult& res
   return tp;
 }
 
-std::vector<std::optional<Eigen::Vector2d>> TransferOnPlane(
-    const TransferResult& result, const SceneGeometry& geometry, int src, int other,
-    const Eigen::Matrix3d& other_from_src, const std::vector<Eigen::Vector2d>& x_src) {
-  std::vector<std::optional<Eigen::Vector2d>> out(x_src.size());
+std::vector<Eigen::Vector4d> TriangulateOnPlane(const SceneGeometry& geometry, int src, int other,
+                                                const Eigen::Matrix3d& other_from_src,
+                                                const std::vector<Eigen::Vector2d>& x_src) {
+  std::vector<Eigen::Vector4d> out(x_src.size(), Eigen::Vector4d::Zero());
   const PairGeometry* pg = geometry.FindPair(src, other);
-  const int pair_index = pg ? LinkIndex(result, *pg) : -1;
-  if (pair_index < 0 || result.pairs[size_t(pair_index)].model != "reconstruction") return out;
-  const PairLink& link = result.pairs[size_t(pair_index)];
+  if (pg == nullptr || !pg->HasReconstruction()) return out;
   const bool src_is_a = src == pg->view_a;
   for (size_t i = 0; i < x_src.size(); ++i) {
     const Eigen::Vector3d y = other_from_src * Homogeneous(x_src[i]);
@@ -451,7 +449,24 @@ std::vector<std::optional<Eigen::Vector2d>> TransferOnPlane(
     const Eigen::Vector2d x_other = y.hnormalized();
     const Eigen::Vector2d& x_a = src_is_a ? x_src[i] : x_other;
     const Eigen::Vector2d& x_b = src_is_a ? x_other : x_src[i];
-    const Eigen::Vector3d p = link.P_novel * TriangulateInPair(geometry, *pg, x_a, x_b);
+    const Eigen::Vector4d X = TriangulateInPair(geometry, *pg, x_a, x_b);
+    if (X.allFinite()) out[i] = X;
+  }
+  return out;
+}
+
+std::vector<std::optional<Eigen::Vector2d>> TransferOnPlane(const TransferResult& result,
+                                                            const SceneGeometry& geometry, int src,
+                                                            int other,
+                                                            const std::vector<Eigen::Vector4d>& X) {
+  std::vector<std::optional<Eigen::Vector2d>> out(X.size());
+  const PairGeometry* pg = geometry.FindPair(src, other);
+  const int pair_index = pg ? LinkIndex(result, *pg) : -1;
+  if (pair_index < 0 || result.pairs[size_t(pair_index)].model != "reconstruction") return out;
+  const PairLink& link = result.pairs[size_t(pair_index)];
+  for (size_t i = 0; i < X.size(); ++i) {
+    if (X[i].isZero()) continue;
+    const Eigen::Vector3d p = link.P_novel * X[i];
     if (!(std::abs(p.z()) > 0) || !p.allFinite()) continue;
     out[i] = p.hnormalized();
   }

@@ -188,15 +188,23 @@ std::optional<TransferredPoint> TransferCorrespondence(const TransferResult& res
                                                        const Eigen::Vector2d& x_src, int other,
                                                        const Eigen::Vector2d& x_other);
 
-// Points of one plane transferred together: x_src[i] in view `src` and its image
-// other_from_src * x_src[i] in `other` (the plane's homography between them, e.g. aligned on its
-// pixels) triangulated linearly in the pair's reconstruction and projected by the novel camera.
-// All-seeds method ("reconstruction" model) only; nullopt entries otherwise or where degenerate.
+// Points of one plane in the projective reconstruction of the pair (src, other): x_src[i] in
+// view `src` and its image other_from_src * x_src[i] in `other` (the plane's homography between
+// them, e.g. aligned on its pixels), triangulated linearly. Independent of any request (the
+// pair's cameras are the scene's), so a mesh computes them once; a zero vector where the pair has
+// no reconstruction or the point is degenerate.
+std::vector<Eigen::Vector4d> TriangulateOnPlane(const SceneGeometry& geometry, int src, int other,
+                                                const Eigen::Matrix3d& other_from_src,
+                                                const std::vector<Eigen::Vector2d>& x_src);
+
+// Those points (TriangulateOnPlane) projected by the novel camera of `result`'s pair (src, other):
+// all-seeds method ("reconstruction" model) only; nullopt entries otherwise or where degenerate.
 // No covariance and no per-point bundle: a plane's fill needs four or more such points, and
 // TransferCorrespondence costs a small bundle each.
-std::vector<std::optional<Eigen::Vector2d>> TransferOnPlane(
-    const TransferResult& result, const SceneGeometry& geometry, int src, int other,
-    const Eigen::Matrix3d& other_from_src, const std::vector<Eigen::Vector2d>& x_src);
+std::vector<std::optional<Eigen::Vector2d>> TransferOnPlane(const TransferResult& result,
+                                                            const SceneGeometry& geometry, int src,
+                                                            int other,
+                                                            const std::vector<Eigen::Vector4d>& X);
 
 // Parse + validate + Transfer + report: the server's and CLI's entry point. `options.method` and
 // `options.sources` are overridden by the document's "method" / "sources" when present. Adds

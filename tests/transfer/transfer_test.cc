@@ -470,6 +470,60 @@ TEST(Transfer, CorrespondenceTransferMatchesPointTransfer) {
   }
 }
 
+// A plane's points triangulated once in the pair's reconstruction (TriangulateOnPlane, a mesh's
+// work) and projected per request (TransferOnPlane): with the exact homography through four
+// noise-free correspondences, each of the four lands on its true novel position, both ways round;
+// other methods than all-seeds have no novel camera of the pair and give nothing.
+TEST(Transfer, PlanePointsTriangulatedOnceLandOnTheirTruePositions) {
+  auto rng = sv::testing::TestRng();
+  const auto X = RandomScene(rng, 200);
+  const Instance in = MakeInstance(X, {ArcCam(-0.35), ArcCam(0.35)}, ArcCam(0.1, 35), 0.0, 30, rng);
+  std::vector<PointId> ids(in.scored.begin(), in.scored.begin() + 4);
+  for (int src = 0; src < 2; ++src) {
+    const int other = 1 - src;
+    std::vector<Eigen::Vector2d> a, b;
+    for (PointId id : ids) {
+      const auto& ps = in.scene.views[size_t(src)].points[*in.geometry.views[size_t(src)].Find(id)];
+      const auto& po =
+          in.scene.views[size_t(other)].points[*in.geometry.views[size_t(other)].Find(id)];
+      a.emplace_back(ps.x, ps.y);
+      b.emplace_back(po.x, po.y);
+    }
+    // The homography through the four: h33 = 1, an 8x8 solve.
+    Eigen::Matrix<double, 8, 8> M;
+    Eigen::Matrix<double, 8, 1> rhs;
+    for (int i = 0; i < 4; ++i) {
+      const double x = a[size_t(i)].x(), y = a[size_t(i)].y(), u = b[size_t(i)].x(),
+                   v = b[size_t(i)].y();
+      M.row(2 * i) << x, y, 1, 0, 0, 0, -u * x, -u * y;
+      M.row(2 * i + 1) << 0, 0, 0, x, y, 1, -v * x, -v * y;
+      rhs(2 * i) = u, rhs(2 * i + 1) = v;
+    }
+    const Eigen::Matrix<double, 8, 1> h = M.fullPivLu().solve(rhs);
+    Eigen::Matrix3d H;
+    H << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), 1.0;
+    const std::vector<Eigen::Vector4d> Xp = TriangulateOnPlane(in.geometry, src, other, H, a);
+    for (TransferMethod m : kAll) {
+      const TransferResult r = RunMethod(in, m);
+      const auto n = TransferOnPlane(r, in.geometry, src, other, Xp);
+      ASSERT_EQ(n.size(), ids.size());
+      for (size_t i = 0; i < ids.size(); ++i) {
+        if (m != TransferMethod::kAllSeeds) {
+          EXPECT_FALSE(n[i].has_value()) << TransferMethodName(m);
+          continue;
+        }
+        ASSERT_TRUE(n[i].has_value()) << "src " << src << " point " << i;
+        EXPECT_LT((*n[i] - in.truth.at(ids[i])).norm(), kExactPx) << "src " << src;
+      }
+    }
+  }
+  // No pair of those views: zero points, and nothing transferred.
+  const std::vector<Eigen::Vector4d> none =
+      TriangulateOnPlane(in.geometry, 0, 7, Eigen::Matrix3d::Identity(), {{1.0, 2.0}});
+  ASSERT_EQ(none.size(), 1u);
+  EXPECT_TRUE(none[0].isZero());
+}
+
 TEST(Transfer, SynthHouseSceneFromTheSynthModule) {
   // Scene-level check on the synthetic house (piecewise planar, occlusion, real visibility).
   synth::SynthOptions so;
