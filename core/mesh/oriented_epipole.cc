@@ -1,6 +1,5 @@
 #include "core/mesh/oriented_epipole.h"
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <array>
@@ -67,23 +66,20 @@ std::optional<OrientedEpipoles> OrientEpipoles(const Eigen::Matrix3d& F_novel_fr
   for (const auto& R : Rs) {
     for (double s : {1.0, -1.0}) {
       Hypothesis h{R, s * u3, 0};
-      // x_novel ~ R X + t with X in the source camera frame; chirality by two-view DLT.
+      // x_novel ~ R X + t with X = lambda a_i in the source camera frame: the depths (lambda in
+      // the source, mu in the novel view) that best join the two rays, lambda R a + t ~ mu b (a
+      // 2x2 least-squares solve per seed, where a 4x4 DLT per seed and hypothesis was a sixth of
+      // a request's plan); in front of both cameras when both are positive.
       for (size_t i = 0; i < n; ++i) {
-        Eigen::Matrix4d A;
-        const Eigen::Vector3d& p = a[i];
+        const Eigen::Vector3d ra = h.R * a[i];
         const Eigen::Vector3d& q = b[i];
-        Eigen::Matrix<double, 3, 4> P2;
-        P2 << h.R, h.t;
-        A.row(0) << -1, 0, p.x(), 0;
-        A.row(1) << 0, -1, p.y(), 0;
-        A.row(2) = q.x() * P2.row(2) - P2.row(0);
-        A.row(3) = q.y() * P2.row(2) - P2.row(1);
-        // The least singular vector of A (two-view DLT), as the least eigenvector of A^T A.
-        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(A.transpose() * A);
-        const Eigen::Vector4d X = es.eigenvectors().col(0);
-        if (std::abs(X(3)) < 1e-12 * X.head<3>().norm()) continue;
-        const Eigen::Vector3d X3 = X.head<3>() / X(3);
-        if (X3.z() > 0 && (h.R * X3 + h.t).z() > 0) ++h.in_front;
+        const double A = ra.dot(ra), B = ra.dot(q), C = q.dot(q);
+        const double at = ra.dot(h.t), qt = q.dot(h.t);
+        const double det = A * C - B * B;
+        if (!(det > 1e-12 * A * C)) continue;  // Parallel rays: no depth.
+        const double lambda = (B * qt - at * C) / det;
+        const double mu = (A * qt - B * at) / det;
+        if (lambda > 0 && mu > 0) ++h.in_front;
       }
       hyps.push_back(h);
     }
