@@ -4,13 +4,14 @@
 # libpng, libjpeg-turbo and a PNM reader, so that the sparseview binary needs no imgcodecs (its
 # runtime closure; README "Deploy"). opencv_encoders.o is only linked where it is called.
 find_package(PNG REQUIRED)
-find_package(libjpeg-turbo CONFIG QUIET)
+# GLOBAL: the codec test encodes through TurboJPEG directly too (its reference encode).
+find_package(libjpeg-turbo CONFIG QUIET GLOBAL)
 if(TARGET libjpeg-turbo::turbojpeg)
-  set(SV_TURBOJPEG libjpeg-turbo::turbojpeg)
+  set(SV_TURBOJPEG libjpeg-turbo::turbojpeg CACHE INTERNAL "TurboJPEG's imported target")
 else()
   find_package(PkgConfig REQUIRED)
-  pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
-  set(SV_TURBOJPEG PkgConfig::TURBOJPEG)
+  pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET GLOBAL libturbojpeg)
+  set(SV_TURBOJPEG PkgConfig::TURBOJPEG CACHE INTERNAL "TurboJPEG's imported target")
 endif()
 sv_add_library(sv_codec
   SOURCES codec.cc image_file.cc opencv_encoders.cc

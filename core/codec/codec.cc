@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <csetjmp>
 #include <cstdio>
+#include <cstring>
+#include <memory>
 #include <string>
 
 #include "core/codec/opencv_encoders.h"
@@ -37,6 +39,14 @@ void CheckInput(const cv::Mat& bgra, const EncodeOptions& options) {
 inline std::uint32_t Div255(std::uint32_t x) {
   x += 128;
   return (x + (x >> 8)) >> 8;
+}
+
+// One pixel of `in` (B, G, R, straight alpha) over the background bg (B, G, R) into out[0..2]:
+// (c * a + bg * (255 - a)) / 255, rounded.
+inline void FlattenPixel(const std::uint8_t* in, const std::uint32_t bg[3], std::uint8_t* out) {
+  const std::uint32_t a = in[3];
+  for (int c = 0; c < 3; ++c)
+    out[c] = static_cast<std::uint8_t>(Div255(in[c] * a + bg[c] * (255 - a)));
 }
 
 // ---- libpng ----------------------------------------------------------------------------------
@@ -102,21 +112,31 @@ struct TurboJpegCompressor {
   }
 };
 
-std::vector<std::uint8_t> EncodeJpegNative(const cv::Mat& bgr, const EncodeOptions& options) {
+// `image`: CV_8UC3 (B, G, R) or CV_8UC4 (B, G, R and a byte TurboJPEG skips). TurboJPEG writes
+// into a per-thread buffer of its worst-case size, reused (the service renders on a few threads;
+// a fresh multi-megabyte buffer per frame cost first-touch page faults and a memset), and the
+// answer is the copy of the bytes it wrote.
+std::vector<std::uint8_t> EncodeJpegNative(const cv::Mat& image, const EncodeOptions& options) {
   thread_local TurboJpegCompressor compressor;
+  thread_local std::unique_ptr<unsigned char[]> scratch;
+  thread_local unsigned long scratch_size = 0;
   if (compressor.handle == nullptr) throw std::runtime_error("tjInitCompress failed");
   const int subsampling = options.jpeg_chroma_subsampling ? TJSAMP_420 : TJSAMP_444;
-  std::vector<std::uint8_t> out(tjBufSize(bgr.cols, bgr.rows, subsampling));
-  unsigned char* buffer = out.data();
-  unsigned long size = out.size();
-  // NOREALLOC: tjBufSize is the worst case, so TurboJPEG writes straight into `out`.
-  if (tjCompress2(compressor.handle, bgr.data, bgr.cols, static_cast<int>(bgr.step[0]), bgr.rows,
-                  TJPF_BGR, &buffer, &size, subsampling, options.jpeg_quality,
+  const unsigned long worst = tjBufSize(image.cols, image.rows, subsampling);
+  if (scratch_size < worst) {
+    scratch.reset(new unsigned char[worst]);
+    scratch_size = worst;
+  }
+  unsigned char* buffer = scratch.get();
+  unsigned long size = scratch_size;
+  const int format = image.channels() == 4 ? TJPF_BGRX : TJPF_BGR;
+  // NOREALLOC: tjBufSize is the worst case, so TurboJPEG writes straight into the buffer.
+  if (tjCompress2(compressor.handle, image.data, image.cols, static_cast<int>(image.step[0]),
+                  image.rows, format, &buffer, &size, subsampling, options.jpeg_quality,
                   TJFLAG_NOREALLOC) != 0) {
     throw std::runtime_error(std::string("TurboJPEG: ") + tjGetErrorStr2(compressor.handle));
   }
-  out.resize(size);
-  return out;
+  return std::vector<std::uint8_t>(buffer, buffer + size);
 }
 
 // ---- OpenCV (registered by opencv_encoders.cc when a program asks for it) -------------------
@@ -216,22 +236,55 @@ cv::Mat FlattenOnBackground(const cv::Mat& bgra, Rgb background) {
     const std::uint8_t* in = bgra.ptr<std::uint8_t>(y);
     std::uint8_t* out = bgr.ptr<std::uint8_t>(y);
     for (int x = 0; x < bgra.cols; ++x, in += 4, out += 3) {
-      const std::uint32_t a = in[3];
-      if (a == 255) {
+      if (in[3] == 255) {
         out[0] = in[0], out[1] = in[1], out[2] = in[2];
-      } else if (a == 0) {
-        out[0] = static_cast<std::uint8_t>(bg[0]);
-        out[1] = static_cast<std::uint8_t>(bg[1]);
-        out[2] = static_cast<std::uint8_t>(bg[2]);
       } else {
-        for (int c = 0; c < 3; ++c) {
-          out[c] = static_cast<std::uint8_t>(Div255(in[c] * a + bg[c] * (255 - a)));
-        }
+        FlattenPixel(in, bg, out);
       }
     }
   }
   return bgr;
 }
+
+namespace {
+
+bool IsOpaque(const cv::Mat& bgra) {
+  for (int y = 0; y < bgra.rows; ++y) {
+    const std::uint8_t* p = bgra.ptr<std::uint8_t>(y);
+    std::uint8_t all = 255;
+    for (int x = 0; x < bgra.cols; ++x)
+      all &= p[4 * x + 3];
+    if (all != 255) return false;
+  }
+  return true;
+}
+
+// As FlattenOnBackground, into *out (CV_8UC4, alpha 255), reusing its allocation: opaque pixels
+// copied and uncovered ones set to the background word by word, then the few partial ones
+// (antialiased edges) blended.
+void FlattenOnBackgroundBgrx(const cv::Mat& bgra, Rgb background, cv::Mat* out) {
+  out->create(bgra.size(), CV_8UC4);
+  const std::uint32_t bg[3] = {background.b, background.g, background.r};
+  const std::uint8_t bg_px[4] = {background.b, background.g, background.r, 255};
+  std::uint32_t bg_word;
+  std::memcpy(&bg_word, bg_px, 4);
+  for (int y = 0; y < bgra.rows; ++y) {
+    const std::uint8_t* in = bgra.ptr<std::uint8_t>(y);
+    std::uint8_t* o = out->ptr<std::uint8_t>(y);
+    for (int x = 0; x < bgra.cols; ++x) {
+      std::uint32_t px;
+      std::memcpy(&px, in + 4 * x, 4);
+      const std::uint32_t w = in[4 * x + 3] == 255 ? px : bg_word;
+      std::memcpy(o + 4 * x, &w, 4);
+    }
+    for (int x = 0; x < bgra.cols; ++x) {
+      const std::uint32_t a = in[4 * x + 3];
+      if (a != 0 && a != 255) FlattenPixel(in + 4 * x, bg, o + 4 * x);
+    }
+  }
+}
+
+}  // namespace
 
 std::vector<std::uint8_t> EncodeImage(const cv::Mat& bgra, const EncodeOptions& options) {
   CheckInput(bgra, options);
@@ -243,8 +296,15 @@ std::vector<std::uint8_t> EncodeImage(const cv::Mat& bgra, const EncodeOptions& 
     if (options.png_compression == 1) return EncodeOpenCv(bgra, ".png", -1);
     return EncodeOpenCv(bgra, ".png", options.png_compression);
   }
+  if (native) {
+    // Straight from the render's buffer (TJPF_BGRX) when every pixel is opaque; else flattened
+    // onto the background into a per-thread buffer of the same layout, reused.
+    if (IsOpaque(bgra)) return EncodeJpegNative(bgra, options);
+    thread_local cv::Mat flat;
+    FlattenOnBackgroundBgrx(bgra, options.background, &flat);
+    return EncodeJpegNative(flat, options);
+  }
   const cv::Mat bgr = FlattenOnBackground(bgra, options.background);
-  if (native) return EncodeJpegNative(bgr, options);
   // OpenCV 4.6 has no sampling-factor option; its libjpeg defaults are 4:2:0.
   if (!options.jpeg_chroma_subsampling) {
     throw InputError("JPEG 4:4:4 (no chroma subsampling) needs the native codec, not opencv",

@@ -4,6 +4,7 @@
 #include "core/codec/codec.h"
 
 #include <gtest/gtest.h>
+#include <turbojpeg.h>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -132,6 +133,51 @@ TEST(Codec, FlattenUsesStraightAlpha) {
     for (int c = 0; c < 256; ++c) {
       const int expected = static_cast<int>(std::lround((c * a + 77.0 * (255 - a)) / 255.0));
       ASSERT_EQ(flat.at<cv::Vec3b>(a, c)[0], expected) << "c=" << c << " a=" << a;
+    }
+  }
+}
+
+// The native JPEG encoder reads the render's BGRA buffer itself (opaque images) or a flattened
+// copy of it in the same layout: the same bytes as TurboJPEG given the flattened BGR image, on
+// repeated calls (its per-thread buffers are reused) and at growing sizes.
+TEST(Codec, JpegFromTheBgraBufferEqualsTheFlattenedBgrEncode) {
+  cv::Mat opaque = RenderLike(161, 97);  // Odd sizes: 4:2:0 edge blocks, unaligned rows.
+  cv::Mat noise(opaque.size(), CV_8UC4);
+  cv::RNG rng(sv::testing::TestSeed());
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 40);
+  opaque += noise;
+  cv::Mat transparent = opaque.clone();
+  opaque.forEach<cv::Vec4b>([](cv::Vec4b& p, const int*) { p[3] = 255; });
+  for (int y = 0; y < transparent.rows; ++y)  // Uncovered, antialiased and covered pixels.
+    for (int x = 0; x < transparent.cols; ++x)
+      transparent.at<cv::Vec4b>(y, x)[3] = x < 20 ? 0 : (x < 30 ? uchar(x * 8) : 255);
+  const cv::Mat submatrix = opaque(cv::Rect(3, 5, 101, 77));  // Row stride != width * 4.
+  cv::Mat larger;
+  cv::resize(transparent, larger, cv::Size(333, 211), 0, 0, cv::INTER_NEAREST);
+  for (int round = 0; round < 2; ++round) {
+    for (const cv::Mat* img :
+         std::initializer_list<const cv::Mat*>{&submatrix, &opaque, &transparent, &larger}) {
+      for (const bool subsample : {true, false}) {
+        EncodeOptions options;
+        options.format = ImageFormat::kJpeg;
+        options.library = CodecLibrary::kNative;
+        options.jpeg_chroma_subsampling = subsample;
+        options.background = {12, 200, 99};
+        const std::vector<std::uint8_t> direct = EncodeImage(*img, options);
+        const cv::Mat bgr = FlattenOnBackground(*img, options.background);
+        tjhandle tj = tjInitCompress();
+        ASSERT_NE(tj, nullptr);
+        unsigned char* buf = nullptr;
+        unsigned long size = 0;
+        ASSERT_EQ(tjCompress2(tj, bgr.data, bgr.cols, int(bgr.step[0]), bgr.rows, TJPF_BGR, &buf,
+                              &size, subsample ? TJSAMP_420 : TJSAMP_444, options.jpeg_quality, 0),
+                  0);
+        const std::vector<std::uint8_t> reference(buf, buf + size);
+        tjFree(buf);
+        tjDestroy(tj);
+        EXPECT_EQ(direct, reference)
+            << img->cols << "x" << img->rows << " subsample " << subsample << " round " << round;
+      }
     }
   }
 }
