@@ -112,23 +112,39 @@ struct TurboJpegCompressor {
   }
 };
 
+// Images up to this many pixels encode through per-thread buffers that are kept and reused (the
+// service renders on a few threads; a fresh multi-megabyte buffer per frame cost first-touch page
+// faults and a memset); larger ones through buffers of their own, so that one huge render does
+// not leave tens of megabytes behind on every thread. 1920x1080: about 8 MB per thread.
+constexpr long kReusedBufferPixels = 1920L * 1080L;
+
+bool ReusesBuffers(const cv::Mat& image) {
+  return long(image.cols) * long(image.rows) <= kReusedBufferPixels;
+}
+
 // `image`: CV_8UC3 (B, G, R) or CV_8UC4 (B, G, R and a byte TurboJPEG skips). TurboJPEG writes
-// into a per-thread buffer of its worst-case size, reused (the service renders on a few threads;
-// a fresh multi-megabyte buffer per frame cost first-touch page faults and a memset), and the
+// into a buffer of its worst-case size (per thread, reused, for ReusesBuffers images), and the
 // answer is the copy of the bytes it wrote.
 std::vector<std::uint8_t> EncodeJpegNative(const cv::Mat& image, const EncodeOptions& options) {
   thread_local TurboJpegCompressor compressor;
-  thread_local std::unique_ptr<unsigned char[]> scratch;
-  thread_local unsigned long scratch_size = 0;
+  thread_local std::unique_ptr<unsigned char[]> reused;
+  thread_local unsigned long reused_size = 0;
   if (compressor.handle == nullptr) throw std::runtime_error("tjInitCompress failed");
   const int subsampling = options.jpeg_chroma_subsampling ? TJSAMP_420 : TJSAMP_444;
   const unsigned long worst = tjBufSize(image.cols, image.rows, subsampling);
-  if (scratch_size < worst) {
-    scratch.reset(new unsigned char[worst]);
-    scratch_size = worst;
+  std::unique_ptr<unsigned char[]> own;
+  unsigned char* buffer = nullptr;
+  if (ReusesBuffers(image)) {
+    if (reused_size < worst) {
+      reused.reset(new unsigned char[worst]);
+      reused_size = worst;
+    }
+    buffer = reused.get();
+  } else {
+    own.reset(new unsigned char[worst]);
+    buffer = own.get();
   }
-  unsigned char* buffer = scratch.get();
-  unsigned long size = scratch_size;
+  unsigned long size = worst;
   const int format = image.channels() == 4 ? TJPF_BGRX : TJPF_BGR;
   // NOREALLOC: tjBufSize is the worst case, so TurboJPEG writes straight into the buffer.
   if (tjCompress2(compressor.handle, image.data, image.cols, static_cast<int>(image.step[0]),
@@ -298,9 +314,12 @@ std::vector<std::uint8_t> EncodeImage(const cv::Mat& bgra, const EncodeOptions& 
   }
   if (native) {
     // Straight from the render's buffer (TJPF_BGRX) when every pixel is opaque; else flattened
-    // onto the background into a per-thread buffer of the same layout, reused.
+    // onto the background into a buffer of the same layout (per thread, reused, for
+    // ReusesBuffers images).
     if (IsOpaque(bgra)) return EncodeJpegNative(bgra, options);
-    thread_local cv::Mat flat;
+    thread_local cv::Mat reused;
+    cv::Mat own;
+    cv::Mat& flat = ReusesBuffers(bgra) ? reused : own;
     FlattenOnBackgroundBgrx(bgra, options.background, &flat);
     return EncodeJpegNative(flat, options);
   }

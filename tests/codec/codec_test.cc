@@ -139,7 +139,8 @@ TEST(Codec, FlattenUsesStraightAlpha) {
 
 // The native JPEG encoder reads the render's BGRA buffer itself (opaque images) or a flattened
 // copy of it in the same layout: the same bytes as TurboJPEG given the flattened BGR image, on
-// repeated calls (its per-thread buffers are reused) and at growing sizes.
+// repeated calls (its per-thread buffers are reused), at growing sizes and past the size it
+// reuses buffers for.
 TEST(Codec, JpegFromTheBgraBufferEqualsTheFlattenedBgrEncode) {
   cv::Mat opaque = RenderLike(161, 97);  // Odd sizes: 4:2:0 edge blocks, unaligned rows.
   cv::Mat noise(opaque.size(), CV_8UC4);
@@ -152,11 +153,12 @@ TEST(Codec, JpegFromTheBgraBufferEqualsTheFlattenedBgrEncode) {
     for (int x = 0; x < transparent.cols; ++x)
       transparent.at<cv::Vec4b>(y, x)[3] = x < 20 ? 0 : (x < 30 ? uchar(x * 8) : 255);
   const cv::Mat submatrix = opaque(cv::Rect(3, 5, 101, 77));  // Row stride != width * 4.
-  cv::Mat larger;
+  cv::Mat larger, beyond_reuse;  // The latter past the per-thread buffers' 1920x1080.
   cv::resize(transparent, larger, cv::Size(333, 211), 0, 0, cv::INTER_NEAREST);
+  cv::resize(transparent, beyond_reuse, cv::Size(1999, 1101), 0, 0, cv::INTER_NEAREST);
   for (int round = 0; round < 2; ++round) {
-    for (const cv::Mat* img :
-         std::initializer_list<const cv::Mat*>{&submatrix, &opaque, &transparent, &larger}) {
+    for (const cv::Mat* img : std::initializer_list<const cv::Mat*>{
+             &submatrix, &opaque, &transparent, &larger, &beyond_reuse, &transparent}) {
       for (const bool subsample : {true, false}) {
         EncodeOptions options;
         options.format = ImageFormat::kJpeg;
