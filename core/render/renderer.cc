@@ -254,6 +254,11 @@ struct Renderer::Impl {
   int count_width = 0, count_height = 0;
 
   std::vector<Vertex> vertex_data;
+  // The last render's image, shared with the caller's RenderResult: the next render reads back
+  // into it again when the caller has let go of it, else into a new one (a fresh image per frame
+  // cost about a millisecond of first-touch page faults at 768x576 in the service, whose
+  // allocator maps every large block anew). Kept up to 1920x1080 only.
+  cv::Mat readback;
   // Depth keys of the last BuildVertices: range over the triangles with depth (empty: none).
   bool has_depth = false;
   float depth_lo = 0.0f, depth_hi = 0.0f;
@@ -769,7 +774,13 @@ RenderResult Renderer::Render(const RenderPlan& plan, const SceneTextures& textu
   result.timing.draw_ms = MsSince(t0);
 
   t0 = Clock::now();
-  result.bgra.create(plan.height, plan.width, CV_8UC4);
+  constexpr long kKeptReadbackPixels = 1920L * 1080L;
+  const bool keep = long(plan.width) * long(plan.height) <= kKeptReadbackPixels;
+  const bool reusable = keep && m.readback.rows == plan.height && m.readback.cols == plan.width &&
+                        m.readback.u != nullptr && m.readback.u->refcount == 1;
+  if (!reusable) m.readback = cv::Mat(plan.height, plan.width, CV_8UC4);
+  result.bgra = m.readback;
+  if (!keep) m.readback.release();
   gl.BindFramebuffer(GL_READ_FRAMEBUFFER, m.out_fbo.id());
   gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
   gl.PixelStorei(GL_PACK_ALIGNMENT, 4);

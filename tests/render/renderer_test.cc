@@ -363,6 +363,30 @@ TEST_P(RendererTest, BestQualityWinsPerTriangleAndOthersFillGaps) {
   EXPECT_NO_THROW(CheckGlError("best quality"));
 }
 
+// The renderer reads back into the image of its last render only when the caller has let go of
+// it: an image a caller keeps is never overwritten by a later render (of another plan here: one
+// source instead of two), and a released one is reused.
+TEST_P(RendererTest, AKeptImageIsNeverOverwrittenByTheNextRender) {
+  TwoSourceFixture f = MakeOverlap(group, 3.0f, 0.5f, 2.0f);
+  RenderPlan only_green = f.plan;
+  only_green.sources.erase(only_green.sources.begin());
+  Renderer renderer(*context);
+  RenderOptions options;
+  options.composition = Composition::kBestQuality;
+  const cv::Mat kept = renderer.Render(f.plan, *f.textures, options).bgra;
+  const cv::Mat before = kept.clone();
+  cv::Mat second = renderer.Render(only_green, *f.textures, options).bgra;
+  EXPECT_NE(second.data, kept.data);
+  EXPECT_EQ(cv::norm(kept, before, cv::NORM_INF), 0.0) << "the kept image changed";
+  EXPECT_EQ(Colour(second, 10, 10), cv::Vec3b(0, 0, 0)) << "source 0 is not in that plan";
+  EXPECT_EQ(Colour(second, 55, 10), kGreen);
+  const std::uint8_t* released = second.data;
+  second.release();
+  const cv::Mat third = renderer.Render(f.plan, *f.textures, options).bgra;
+  EXPECT_EQ(third.data, released) << "a released image is read back into again";
+  EXPECT_EQ(cv::norm(third, before, cv::NORM_INF), 0.0) << "the same plan, the same image";
+}
+
 TEST_P(RendererTest, BestQualityFillsTheAntialiasedEdgeOfTheBestSource) {
   // Source 0 (blue, better) ends at x = 20.0, through the centres of column 20; source 1 (green)
   // covers everything. Column 20 is half blue, half green per sample, and fully opaque.
