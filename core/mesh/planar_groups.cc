@@ -43,8 +43,8 @@ std::optional<FittedHomography> FitHomography(const std::vector<Eigen::Vector2d>
     A.row(2 * i) << 0, 0, 0, -b.z() * a.transpose(), b.y() * a.transpose();
     A.row(2 * i + 1) << b.z() * a.transpose(), 0, 0, 0, -b.x() * a.transpose();
   }
-  // The SVD of A through its 9x9 triangular factor (the same singular values and right vectors):
-  // a fixed-size SVD instead of one of a 2n x 9 matrix, a tenth of the time at 30 points.
+  // A's singular values and right vectors through its 9x9 triangular factor R (the same ones):
+  // fixed-size work instead of work on a 2n x 9 matrix.
   Eigen::Matrix<double, 9, 9> R = Eigen::Matrix<double, 9, 9>::Zero();
   if (A.rows() >= 9) {
     const Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
@@ -81,7 +81,7 @@ std::optional<FittedHomography> FitHomography(const std::vector<Eigen::Vector2d>
   out.dst_from_src = Td.inverse() * Hn * Ts;
   if (!out.dst_from_src.allFinite()) return std::nullopt;
   // Signed so that the points map with a positive third coordinate (the null vector's sign is
-  // the SVD's choice; callers test w > 0 for a point in front).
+  // the solver's choice; callers test w > 0 for a point in front).
   int positive = 0;
   for (size_t i = 0; i < n; ++i)
     positive += (out.dst_from_src * src[i].homogeneous()).z() > 0;
