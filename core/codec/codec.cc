@@ -241,27 +241,6 @@ Rgb ParseRgb(const std::string& text, const std::string& field) {
   return fail();
 }
 
-cv::Mat FlattenOnBackground(const cv::Mat& bgra, Rgb background) {
-  if (bgra.type() != CV_8UC4) {
-    throw InputError("flattening: expected CV_8UC4 (BGRA), got type " +
-                     std::to_string(bgra.type()));
-  }
-  cv::Mat bgr(bgra.size(), CV_8UC3);
-  const std::uint32_t bg[3] = {background.b, background.g, background.r};
-  for (int y = 0; y < bgra.rows; ++y) {
-    const std::uint8_t* in = bgra.ptr<std::uint8_t>(y);
-    std::uint8_t* out = bgr.ptr<std::uint8_t>(y);
-    for (int x = 0; x < bgra.cols; ++x, in += 4, out += 3) {
-      if (in[3] == 255) {
-        out[0] = in[0], out[1] = in[1], out[2] = in[2];
-      } else {
-        FlattenPixel(in, bg, out);
-      }
-    }
-  }
-  return bgr;
-}
-
 namespace {
 
 bool IsOpaque(const cv::Mat& bgra) {
@@ -275,9 +254,9 @@ bool IsOpaque(const cv::Mat& bgra) {
   return true;
 }
 
-// As FlattenOnBackground, into *out (CV_8UC4, alpha 255), reusing its allocation: opaque pixels
-// copied and uncovered ones set to the background word by word, then the few partial ones
-// (antialiased edges) blended.
+// bgra composited over `background` with its straight alpha (FlattenPixel), into *out (CV_8UC4,
+// alpha 255; its allocation reused): opaque pixels copied and uncovered ones set to the
+// background word by word, then the few partial ones (antialiased edges) blended.
 void FlattenOnBackgroundBgrx(const cv::Mat& bgra, Rgb background, cv::Mat* out) {
   out->create(bgra.size(), CV_8UC4);
   const std::uint32_t bg[3] = {background.b, background.g, background.r};
@@ -301,6 +280,18 @@ void FlattenOnBackgroundBgrx(const cv::Mat& bgra, Rgb background, cv::Mat* out) 
 }
 
 }  // namespace
+
+cv::Mat FlattenOnBackground(const cv::Mat& bgra, Rgb background) {
+  if (bgra.type() != CV_8UC4) {
+    throw InputError("flattening: expected CV_8UC4 (BGRA), got type " +
+                     std::to_string(bgra.type()));
+  }
+  cv::Mat bgrx, bgr(bgra.size(), CV_8UC3);
+  FlattenOnBackgroundBgrx(bgra, background, &bgrx);
+  const int from_to[] = {0, 0, 1, 1, 2, 2};
+  cv::mixChannels(&bgrx, 1, &bgr, 1, from_to, 3);
+  return bgr;
+}
 
 std::vector<std::uint8_t> EncodeImage(const cv::Mat& bgra, const EncodeOptions& options) {
   CheckInput(bgra, options);

@@ -60,11 +60,9 @@ std::optional<Eigen::Matrix3d> AlignedGroupSrcFromDst(const SourceRequest& reque
                                                       const std::vector<Eigen::Vector2d>& dst,
                                                       double sigma) {
   const PlanarGroups& groups = *request.groups;
-  if (!request.group_plane || g >= groups.w_from_v.size() || !groups.w_from_v[g] ||
-      g >= groups.plane_points.size())
-    return std::nullopt;
+  if (g >= request.group_plane.size() || g >= groups.plane_points.size()) return std::nullopt;
   const std::vector<Eigen::Vector2d>& x = groups.plane_points[g];
-  const std::vector<std::optional<Eigen::Vector2d>> n = request.group_plane(g);
+  const std::vector<std::optional<Eigen::Vector2d>>& n = request.group_plane[g];
   std::vector<Eigen::Vector2d> a, b;
   for (size_t i = 0; i < x.size() && i < n.size(); ++i)
     if (n[i]) {

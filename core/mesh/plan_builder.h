@@ -112,11 +112,12 @@ struct SourceRequest {
   // Planar groups of the tessellation (planar_groups.h): each usable group's triangles are filled
   // by one homography fitted to all its vertices. Null: every triangle its own map.
   const PlanarGroups* groups = nullptr;
-  // The novel positions of an aligned group's plane points (groups->plane_points[g]: virtual
-  // correspondences at its vertices on the plane aligned into the groups' partner view,
-  // group_alignment.h): with it, such a group is filled by its aligned plane, not by the fit to
-  // its corners' novel positions. Empty: the corners' fit.
-  std::function<std::vector<std::optional<Eigen::Vector2d>>(size_t group)> group_plane;
+  // Per planar group, the novel positions of its plane points when it is aligned
+  // (groups->plane_points[g]: virtual correspondences at its vertices on the plane aligned into
+  // the groups' partner view, group_alignment.h; nullopt where one does not transfer): such a
+  // group is filled by its aligned plane, not by the fit to its corners' novel positions. Empty
+  // (or empty for a group): the corners' fit.
+  std::vector<std::vector<std::optional<Eigen::Vector2d>>> group_plane;
   // Homography mode (a planar scene, a pure rotation: "model only what the scene needs"): one
   // homography maps the whole source view, so every vertex goes where it puts it and every
   // triangle is filled by its inverse, exactly; no epipoles, order, culling or T-junctions.

@@ -178,6 +178,10 @@ std::vector<mesh::DecalPoint> HelperPoints(const Scene& scene, const SceneGeomet
       sum += std::pow(std::min(reprojection(*P, X[i], x[i]), 1e3), 2);
     if (std::sqrt(sum / double(X.size())) <= tol) P_helper[w] = *P;
   }
+  // Epipolar geometry of `view` against each helper, for the sensitivity test below.
+  std::map<int, Eigen::Matrix3d> F_helper;
+  for (const auto& [w, P] : P_helper)
+    F_helper[w] = FundamentalFromCameras(P_v, P);
   if (P_helper.empty()) return out;
   const Eigen::Matrix3d& T_v = geometry.views[size_t(view)].T;
   for (const PointId id : one_view) {
@@ -208,7 +212,7 @@ std::vector<mesh::DecalPoint> HelperPoints(const Scene& scene, const SceneGeomet
     const Eigen::Vector2d x_p = y.hnormalized();
     // Sensitivity: the first helper's position moved 1 px along its epipolar line of x_v.
     const auto& [w0, x_w0] = seen.front();
-    const Eigen::Vector3d l = FundamentalFromCameras(P_v, P_helper[w0]) * x_v->homogeneous();
+    const Eigen::Vector3d l = F_helper.at(w0) * x_v->homogeneous();
     const Eigen::Vector2d dir = Eigen::Vector2d(l.y(), -l.x()).normalized();
     std::vector<Eigen::Vector2d> moved = xs;
     const Eigen::Matrix3d& T_w0 = geometry.views[size_t(w0)].T;
@@ -445,13 +449,17 @@ std::shared_ptr<const SourceMesh> SourceMeshCache::Get(const Scene& scene,
     const size_t built_with = placed.size();
     if (partner_view < 0) {
       // The groups' partner, else the used view with the pair reconstruction of most points.
-      partner_view = m->groups.partner >= 0 ? partners[size_t(m->groups.partner)].view : -1;
-      for (int w : views) {
-        if (partner_view >= 0 || w == view) continue;
-        const PairGeometry* pair = geometry.FindPair(view, w);
-        if (pair == nullptr || !pair->HasReconstruction()) continue;
-        const PairGeometry* best = geometry.FindPair(view, partner_view);
-        if (partner_view < 0 || pair->points.size() > best->points.size()) partner_view = w;
+      if (m->groups.partner >= 0) {
+        partner_view = partners[size_t(m->groups.partner)].view;
+      } else {
+        size_t most = 0;
+        for (const int w : views) {
+          const PairGeometry* pair = w == view ? nullptr : geometry.FindPair(view, w);
+          if (pair != nullptr && pair->HasReconstruction() && pair->points.size() > most) {
+            most = pair->points.size();
+            partner_view = w;
+          }
+        }
       }
       if (partner_view >= 0) place_by_helpers(partner_view);
     }
@@ -680,13 +688,9 @@ NovelViewPlan PlanNovelView(const Scene& loaded, const ScenePrecomputation& pre,
     req.consistency = &m.consistency;
     req.groups = &m.groups;
     if (options.align_groups && m.groups.aligned > 0) {
-      const int w = m.groups.partner_view;
-      const SourceMesh* mesh = &m;  // Held by `meshes` for the request.
-      req.group_plane = [&r, &geometry, mesh, v, w](size_t g) {
-        return g < mesh->group_plane_X.size()
-                   ? TransferOnPlane(r, geometry, v, w, mesh->group_plane_X[g])
-                   : std::vector<std::optional<Eigen::Vector2d>>();
-      };
+      req.group_plane.reserve(m.group_plane_X.size());
+      for (const std::vector<Eigen::Vector4d>& X : m.group_plane_X)
+        req.group_plane.push_back(TransferOnPlane(r, geometry, v, m.groups.partner_view, X));
     }
     req.F_novel_from_src = link.F_novel_from_src;
     req.novel = mesh::NovelVerticesById(*req.tess, by_id);
